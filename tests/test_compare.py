@@ -72,3 +72,20 @@ def test_compare_cli_writes_table_json_and_plot(tmp_path, capsys):
 def test_compare_cli_unknown_instance_exit_2(capsys):
     assert main(["compare", "nope"]) == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+def test_resolution_study_rows_at_two_resolutions(tmp_path):
+    from cxopt.compare.resolution import plot, study, table
+
+    rows = study(INSTANCE, [6, 10], starts=0)                  # grid rows only: no NLP build
+    assert [r["resolution"] for r in rows] == [6, 10] and all(r["method"] == "grid" for r in rows)
+    for r in rows:
+        assert r["grasps"] >= r["verified"] >= 0 and r["time"] > 0
+        if r["best_q"] is not None:
+            assert r["best_pen"] >= 0
+        if r["best_verified_q"] is not None:
+            assert r["best_verified_q"] <= r["best_q"] and r["best_verified_pen"] >= 0
+    assert rows[1]["best_q"] == pytest.approx(0.4275, abs=1e-3)            # the paper's resolution
+    assert rows[1]["best_pen"] > 1e-3 and rows[1]["verified"] == 0         # ...penetrates, none verified
+    assert table(rows).count("\n| grid N=") == 2
+    assert plot(rows, tmp_path / "r.png").stat().st_size > 0

@@ -262,3 +262,34 @@ def test_symbolic_point_substitutes_frozen_joints(paper):
     assert sym.n == 4 and sym.q.shape == (paper.hand.nq, 1)
     frozen = [i for i in range(paper.hand.nq) if i not in set(paper.free_indices)]
     assert all(not ca.depends_on(sym.q[i], sym.x) for i in frozen)
+
+
+def test_ball_against_exact_link_shapes_matches_coal():
+    """A ball against a link with an exact (box/sphere) shape: the NLP's distance, contact point
+    and normal come from the link's shape at the ball's centre; they agree with coal to the
+    box rounding (≤ 1 mm at edges), and the contact point lies on the ball."""
+    from cxopt.sets import ContactFinder
+
+    inst = load_instance("allegro_sphere")
+    sym = SymbolicPoint(inst)
+    links = [lk for lk in inst.hand.contact_links if sym.has_shape(lk)]
+    assert "link_1.0" in links and "palm_link" in links
+    cons = [sym.link_contact(lk, 0) for lk in links]
+    fun = ca.Function("geo", [sym.x], [ca.horzcat(*[c.distance for c in cons]),
+                                       ca.horzcat(*[c.point for c in cons]), ca.horzcat(*[c.normal for c in cons])])
+    finder = ContactFinder(inst)
+    ball = inst.payloads[0]
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        x = nominal_x(sym)
+        q = inst.q_nominal.copy()
+        for k, v in enumerate(sym.variables):
+            if v.kind == "joint":
+                x[k] = q[v.index] = rng.uniform(v.lower, v.upper)
+        cfg = Configuration(inst, q, [(ball.position, ball.quaternion)])
+        d, P, N = (np.array(v) for v in fun(x))
+        for i, lk in enumerate(links):
+            exact = finder.link_distance(cfg, lk, 0).distance
+            assert abs(d[0, i] - exact) < 1.2e-3, (lk, d[0, i], exact)
+            assert abs(np.linalg.norm(P[:, i] - ball.position) - ball.shape.radius) < 1e-9
+            assert abs(np.linalg.norm(N[:, i]) - 1.0) < 1e-9

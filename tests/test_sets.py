@@ -139,6 +139,52 @@ def test_singularity_measure_matches_finite_differences(paper):
     assert s.measure(straight, "index_proximal", p1) == pytest.approx(math.hypot(0.009, 0.02), rel=1e-6)
 
 
+
+def test_planar_two_joint_finger_regular_is_not_singular(paper):
+    # paper instance: index roll frozen, proximal and medial pitch free (parallel axes, a planar finger)
+    s = NearSingularity(paper, "index")
+    cfg = _cfg(paper, index_proximal=30, index_medial=30)
+    link, point = s.contact_point(cfg)
+    J = s.jacobian(cfg, link, point)
+    assert J.shape == (3, 2) and np.linalg.matrix_rank(J, tol=1e-9) == 2
+    assert np.allclose(J[1], 0.0)                                # planar: no motion along the pitch axis
+    d_s = s.measure(cfg)
+    assert d_s > s.d_min and d_s == pytest.approx(math.sqrt(np.linalg.det(J.T @ J)), rel=1e-9)
+    assert not s.contains(cfg)
+    assert not any("singular" in r for r in Verifier(paper).verify(cfg).reasons)
+
+
+def test_stretched_planar_finger_is_singular(paper):
+    s = NearSingularity(paper, "index")
+    cfg = _cfg(paper, index_proximal=0, index_medial=0)         # straight; no ball contact -> the tip
+    link, point = s.contact_point(cfg)
+    assert link == paper.hand.fingers[[f.name for f in paper.hand.fingers].index("index")].tip
+    assert np.linalg.matrix_rank(s.jacobian(cfg, link, point), tol=1e-9) == 1
+    assert s.measure(cfg) <= s.d_min and s.contains(cfg)
+
+
+@pytest.mark.parametrize("link", ["index_distal", "index_proximal", "thumb_medial"])
+def test_singularity_measure_agrees_with_the_nlp_gram(paper, link):
+    import casadi as ca
+
+    from cxopt.nlp import SymbolicPoint
+    from cxopt.nlp.rows import contact_jacobian_gram
+
+    sym = SymbolicPoint(paper)
+    f = ca.Function("g", [sym.x], [contact_jacobian_gram(sym, link, 0), sym.link_contact(link, 0).point])
+    rng = np.random.default_rng(3)
+    x = np.array([rng.uniform(v.lower, v.upper) for v in sym.variables])
+    gram, point = (np.array(m) for m in f(x))
+    assert all(v.kind == "joint" for v in sym.variables)
+    q = paper.q_nominal.copy()
+    for v, val in zip(sym.variables, x):
+        q[v.index] = val                                         # paper instance: joints only
+    cfg = Configuration(paper, q, [(p.position, p.quaternion) for p in paper.payloads])
+    s = NearSingularity(paper, link.split("_")[0])
+    d_s = s.measure(cfg, link, point.ravel())
+    assert d_s > 0
+    assert d_s == pytest.approx(math.sqrt(np.linalg.det(gram)), rel=1e-9, abs=1e-15)
+
 def test_joint_limits(paper):
     s = JointLimits(paper)
     cfg = _cfg(paper, index_proximal=45)

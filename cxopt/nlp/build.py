@@ -125,7 +125,10 @@ def assemble(instance, form: Formulation, slots: int | None = None) -> Problem:
     for s in instance_sets(instance):
         if isinstance(s, PayloadCollision):
             rows = R.payload_rows(sym, s.links, s.payload)
-            add(s.name, rows, 0.0, INF, form.payload)
+            # links that may not touch keep clear of the verifier's contact band
+            clear = 1.1 * th.contact_tolerance
+            add(s.name, rows, np.array([0.0 if lk in hand.contact_links else clear for lk in rows.labels]),
+                INF, form.payload)
             for lk in rows.labels:
                 payload_rows[(lk, s.payload)] = (s.name, lk)
         elif isinstance(s, (FingerSelfCollision, FingerPairCollision)) and form.self_collision != "off":

@@ -27,7 +27,7 @@ IPOPT_DEFAULTS = {"print_level": 0, "sb": "yes", "tol": 1e-8, "max_iter": 150,
                   "mu_strategy": "adaptive"}
 CFLAGS = ["-O1", "-fPIC", "-shared"]
 # Larger oracles are interpreted: gcc takes minutes (or runs out of memory) on tens of MB of C.
-JIT_MAX_INSTRUCTIONS = int(os.environ.get("CXOPT_JIT_MAX_INSTRUCTIONS", "600000"))
+JIT_MAX_INSTRUCTIONS = int(os.environ.get("CXOPT_JIT_MAX_INSTRUCTIONS", "250000"))
 COMPILE_TIMEOUT = 600.0  # [s]
 
 

@@ -241,6 +241,14 @@ class SymbolicPoint:
         soft minimum of sd(centre_k) − r_k, point and normal the soft-min-weighted nearest
         points and outward normals (C^∞; exact sphere–sphere distances for a ball)."""
         key = (link, j)
+        shape = self.instance.payloads[j].shape
+        if key not in self._contacts and getattr(shape, "kind", "") == "sphere" and self.has_shape(link):
+            # a ball against a link's exact shape: sd_link(centre) − R, no sphere-set error
+            R_ball = float(shape.radius)
+            c = self.poses[j][1]
+            sd, grad = self.link_sd(link, c)
+            g = grad[:, 0] / safe_norm(grad[:, 0])
+            self._contacts[key] = LinkContact(link, j, sd[0] - R_ball, c - R_ball * g, -g)
         if key not in self._contacts:
             C = self.centres(link)
             r = ca.DM(self.radii(link)).T

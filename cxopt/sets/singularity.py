@@ -5,7 +5,11 @@ Jacobian of the finger's contact point with respect to the k free joints that mo
 link (Pinocchio frame Jacobian, LOCAL_WORLD_ALIGNED, shifted to the point). For k ≥ 3 this is
 sqrt(det(J Jᵀ)); for k < 3 it is sqrt(det(Jᵀ J)) (a contact on the proximal link of a 2-joint
 finger is moved by one joint only, and is singular only if that joint cannot move it).
-Units: m^min(3,k). The contact point is the finger's deepest payload contact (signed distance
+Units: m^min(3,k). The NLP's smooth form is the same quantity (``contact_jacobian_gram`` in
+:mod:`cxopt.nlp.rows`, d_s² = det of that Gram matrix). A planar finger with two free parallel
+joints is therefore regular except when stretched; one with three or more parallel free joints
+(Utah-MIT with the roll frozen and proximal, medial, distal free) has rank(J) = 2 < 3 = k
+everywhere, so d_s = 0 and every configuration of it is in this set. The contact point is the finger's deepest payload contact (signed distance
 ≤ the contact tolerance); without one, the fingertip link's origin.
 """
 
