@@ -17,7 +17,7 @@ import shutil
 import subprocess
 import tempfile
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import casadi as ca
@@ -61,6 +61,7 @@ class CompiledNLP:
     jit_error: str
     compile_time: float
     geometry: ca.Function
+    variants: dict = field(default_factory=dict)   # Ipopt option sets -> solver (same functions)
 
 
 def ipopt_options(form) -> dict:

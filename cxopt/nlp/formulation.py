@@ -86,13 +86,15 @@ class Formulation:
     weights: Weights = field(default_factory=Weights)
     smoothing: Smoothing = field(default_factory=Smoothing)
     ipopt: dict = field(default_factory=dict)
+    # options of one retry from the same start when the first solve fails (empty: no retry)
+    ipopt_retry: dict = field(default_factory=lambda: dict(RETRY_DEFAULT))
 
     @property
     def key(self) -> str:
         """Content hash of what shapes the compiled programme (weights and Ipopt options are
         solve-time parameters): two formulations with the same key share a compiled NLP."""
         d = asdict(self)
-        for k in ("path", "name", "description", "weights", "ipopt", "quality_floor"):
+        for k in ("path", "name", "description", "weights", "ipopt", "ipopt_retry", "quality_floor"):
             d.pop(k)
         d["smoothing"].pop("complementarity")
         return hashlib.sha1(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
@@ -129,7 +131,7 @@ def load_formulation(name_or_path: "str | Path | Formulation") -> Formulation:
         return name_or_path
     path = resolve_formulation_path(name_or_path)
     top = Table(load_toml(path, FormulationError), path, "", FormulationError)
-    top.allow("name", "description", "contacts", "sets", "objective", "weights", "smoothing", "ipopt")
+    top.allow("name", "description", "contacts", "sets", "objective", "weights", "smoothing", "ipopt", "ipopt_retry")
     contacts = top.table("contacts", {})
     contacts.allow("choose")
     sets = top.table("sets", {})
@@ -148,7 +150,8 @@ def load_formulation(name_or_path: "str | Path | Formulation") -> Formulation:
         singularity=sets.str("singularity", d.singularity, choices=SINGULARITY_MODES),
         quality=sets.str("quality", d.quality, choices=QUALITY_MODES),
         quality_floor=objective.num("quality_floor", d.quality_floor, nonnegative=True),
-        weights=w, smoothing=s, ipopt=_ipopt(top.table("ipopt", {})))
+        weights=w, smoothing=s, ipopt=_ipopt(top.table("ipopt", {})),
+        ipopt_retry=_ipopt(top.table("ipopt_retry", dict(RETRY_DEFAULT))))
     if form.quality == "off" and form.weights.proximity == 0.0 and form.singularity != "barrier":
         top.fail("weights.proximity", "with sets.quality = \"off\" the objective is empty: give a proximity weight")
     return form
@@ -178,6 +181,9 @@ def _smoothing(t: Table) -> Smoothing:
 
 
 _IPOPT_FORCED = ("print_level", "sb")
+# a failed adaptive-μ solve (typically Maximum_Iterations_Exceeded, cycling on a degenerate force
+# block) is retried once with a monotone barrier started small
+RETRY_DEFAULT = {"mu_strategy": "monotone", "mu_init": 0.01, "max_iter": 150}
 
 
 def _ipopt(t: Table) -> dict:

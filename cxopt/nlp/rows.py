@@ -66,7 +66,7 @@ def self_rows(sym, link_pairs: list[tuple[str, str]]) -> Rows:
             if not len(keep):
                 continue
             C = sym.centres(a)
-            sd, _ = sym.link_sd(b, ca.horzcat(*[C[:, int(i)] for i in keep]))
+            sd, _ = sym.link_sd(b, ca.horzcat(*[C[:, int(i)] for i in keep]), cheap=True)
             gaps = (sd - ca.DM(sym.radii(a)[keep]).T).T
             err = sym.sphere_errors[a]
         else:

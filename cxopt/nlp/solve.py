@@ -275,11 +275,13 @@ class NLP:
     def solve(self, x0, options: dict | None = None, contacts=None, x_ref=None) -> NLPResult:
         """Solve from ``x0`` (see :meth:`start_vector`) with ``contacts`` (default: the NLP's).
 
-        ``options``: Ipopt options for this call only (e.g. ``{"max_iter": 50}``; they cost a
-        new Ipopt object, the compiled functions are reused). ``x_ref``: the proximity term's
+        ``options``: Ipopt options for this call only (e.g. ``{"max_iter": 50}``; one Ipopt object
+        per option set, kept with the compiled functions). ``x_ref``: the proximity term's
         reference (default: the start). With ``contacts.choose = "both"`` a complementarity
         solve picks the contacts, then a fixed-contact solve polishes them; with
-        ``"complementarity"`` only the first.
+        ``"complementarity"`` only the first. A fixed-contact solve that fails in Ipopt is tried
+        once more from the same start with the formulation's ``ipopt_retry`` options (both runs
+        are in ``phases``; iterations and wall time count both).
         """
         t0 = time.perf_counter()
         active = self.contacts if contacts is None else contact_set(self.instance, contacts)
@@ -293,7 +295,8 @@ class NLP:
         phases: list[dict] = []
         choose = self.formulation.contacts
         if choose == "warm_start":
-            return self._run(solver, x, z0, ref, self._setting(active, False), t0, phases)
+            st = self._setting(active, False)
+            return self._retry(self._run(solver, x, z0, ref, st, t0, phases), st, options, x, z0, ref, t0, phases)
         if choose == "both":  # the first phase only picks contacts: a loose, short solve
             if self._phase1_solver is None or options:
                 opts = {**PHASE1_OPTIONS, **(options or {})}
@@ -304,8 +307,19 @@ class NLP:
         if choose == "both" and res.status not in (CONSTANT_INFEASIBLE, NO_CONTACTS):
             names = [p.name for p in self.instance.payloads]
             chosen = frozenset((c.link, names.index(c.payload)) for c in res.contacts)
-            res = self._run(solver, res.x, res.z, ref, self._setting(chosen, False), t0, phases)
+            first, st = res, self._setting(chosen, False)
+            res = self._run(solver, first.x, first.z, ref, st, t0, phases)
+            res = self._retry(res, st, options, first.x, first.z, ref, t0, phases)
         return res
+
+    def _retry(self, res: NLPResult, st: _Setting, options, x, z0, ref, t0, phases) -> NLPResult:
+        """One retry from the same start with the formulation's ``ipopt_retry`` options when a
+        fixed-contact solve failed in Ipopt (not for statuses decided before Ipopt ran)."""
+        retry = self.formulation.ipopt_retry
+        if res.success or not retry or res.status in (CONSTANT_INFEASIBLE, NO_CONTACTS):
+            return res
+        phases[-1]["phase"] = "fixed (first try)"
+        return self._run(self._solver({**retry, **(options or {})}), x, z0, ref, st, t0, phases)
 
     def _variant_for(self, active: frozenset) -> "NLP | None":
         """The programme with enough slots for ``active``, when this one has too few (else None)."""
@@ -358,7 +372,10 @@ class NLP:
             return self._default_solver
         opts = ipopt_options(self.formulation)
         opts.update(options)
-        return self._make_solver(opts)
+        key = repr(sorted(opts.items()))
+        if key not in self.compiled.variants:
+            self.compiled.variants[key] = self._make_solver(opts)
+        return self.compiled.variants[key]
 
     def _make_solver(self, opts):
         opts["print_level"], opts["sb"] = 0, "yes"
