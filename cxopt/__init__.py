@@ -4,9 +4,16 @@
     grasps = cxopt.solve("paper_utah_mit_sphere", "optimal", starts=8)   # verified grasps, best first
 """
 
+import os
 from importlib.metadata import PackageNotFoundError, version
 
 from .errors import CxoptError
+
+# One thread per process for the linear algebra under Ipopt (MUMPS' OpenMP, OpenBLAS): the KKT
+# systems are small, extra threads only spin, and parallelism comes from solving starts in
+# separate workers (cxopt batch). Set these variables before importing cxopt to override.
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
 try:
     __version__ = version("cxopt")
