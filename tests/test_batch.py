@@ -3,24 +3,28 @@
 from __future__ import annotations
 
 import json
+import multiprocessing as mp
 import os
 import signal
 import subprocess
 import sys
 import time
+from functools import partial
 from pathlib import Path
 
 import pytest
 
-from cxopt.batch import run_batch
-from cxopt.batch import faults
+from cxopt.batch import faults, make_executor, pool, run_batch
+from cxopt.batch.prepare import prepare
 from cxopt.batch.sink import Sink, read_lines
 from cxopt.batch.summary import summarise
-from cxopt.batch.tasks import make_tasks
-from cxopt.batch.work import failure_line, instance_of, task_section, worker_id
+from cxopt.batch.tasks import Task, make_tasks
+from cxopt.batch.work import (failure_line, install_starts, instance_of, known_starts, starts_key, task_section,
+                              worker_id)
 from cxopt.cli import main
 from cxopt.errors import InputError
 from cxopt.grasp import read_grasps
+from cxopt.pipeline import Pipeline
 
 INSTANCE = "paper_utah_mit_sphere"
 CLI = [sys.executable, "-m", "cxopt"]
@@ -61,6 +65,44 @@ def test_sink_cuts_a_torn_last_line_and_locks(tmp_path):
     assert len(lines) == 3 and all(json.loads(s) for s in lines)
 
 
+def _idle(ready) -> None:
+    ready.set()
+    time.sleep(60)
+
+
+def test_a_forked_worker_does_not_keep_the_lock(tmp_path):
+    path = tmp_path / "b.jsonl"
+    ctx = mp.get_context("fork")
+    ready = ctx.Event()
+    with Sink(path):
+        child = ctx.Process(target=_idle, args=(ready,), daemon=True)
+        child.start()                                         # forked while the batch holds the lock
+        assert ready.wait(30)
+    try:
+        with Sink(path):                                      # free once the batch is done, child or not
+            pass
+    finally:
+        child.kill()
+        child.join()
+
+
+def has_starts(task) -> bool:
+    return known_starts(task) == ["given"]
+
+
+@pytest.mark.parametrize("executor", ["spawn", "dask"])
+def test_init_hands_the_starts_to_every_worker(executor):
+    tasks = make_tasks({INSTANCE: INSTANCE}, "optimal", 4, 0)
+    init = partial(install_starts, {starts_key(tasks[0]): ["given"]})
+    ex = (pool.ProcessExecutor(2, None, has_starts, start_method="spawn") if executor == "spawn"
+          else make_executor("dask", 2, None, None, has_starts))
+    assert [out for _, out in ex.run(tasks, init=init)] == [True] * 4
+
+
+def test_prepare_gives_up_quietly():
+    assert prepare([Task("x", "no_such_instance", "optimal", 2, 0, 0)], build=True) == {}
+
+
 @pytest.mark.parametrize("executor", ["serial", "process", "dask"])
 def test_a_failing_or_hanging_task_does_not_stop_the_batch(tmp_path, monkeypatch, executor):
     spec = "raise@1,hang@2" + (",exit@3" if executor == "process" else "")
@@ -94,21 +136,30 @@ def test_summary_counts_distinct_grasps():
 
 
 # ------------------------------------------------------------------------------ real solves
-def test_serial_process_and_dask_give_identical_grasps(tmp_path):
+def test_serial_process_and_dask_give_identical_grasps(tmp_path, monkeypatch):
+    """The same grasps whatever the executor, with the warm starts and NLP prepared by the main
+    process (inherited by forked workers, or handed to spawned ones) as when a pipeline computes
+    its own warm starts."""
     lines = {}
-    for ex in ("serial", "process", "dask"):
+    for ex in ("serial", "process", "dask", "spawn"):
+        if ex == "spawn":
+            monkeypatch.setattr(pool, "default_start_method", lambda: "spawn")
         out = tmp_path / f"{ex}.jsonl"
-        r = run_batch([INSTANCE], 4, out, executor=ex, workers=2, progress=False)
+        r = run_batch([INSTANCE], 4, out, executor="process" if ex == "spawn" else ex, workers=2, progress=False)
         assert r.ran == 4 and r.failed == 0
         lines[ex] = {d["task"]["index"]: d for d in read_lines(out)}
-    for ex in ("process", "dask"):
-        for i, d in lines["serial"].items():
+    own = Pipeline(instance_of(INSTANCE), "optimal", 4, 0)                 # computes its own warm starts
+    for i in range(4):
+        ref = own.attempt(i).grasp.to_dict()
+        for ex in lines:
             other = lines[ex][i]
-            assert other["joints"] == d["joints"] and other["objects"] == d["objects"]
-            assert other["quality"] == d["quality"] and other["verification"] == d["verification"]
-    for ex in ("process", "dask"):                           # NLP built once per worker, not per task
+            assert other["joints"] == ref["joints"] and other["objects"] == ref["objects"], ex
+            assert other["quality"] == ref["quality"] and other["verification"] == ref["verification"], ex
+    for ex in ("process", "dask", "spawn"):                 # NLP built at most once per worker, never per task
         built = [d["task"]["worker"] for d in lines[ex].values() if d["task"]["setup_time"] is not None]
-        assert len(built) == len(set(built)) == len({d["task"]["worker"] for d in lines[ex].values()})
+        assert len(built) == len(set(built))
+    assert not any(d["task"]["setup_time"] for d in lines["process"].values())   # forked: built beforehand
+    assert len({d["task"]["worker"] for d in lines["spawn"].values() if d["task"]["setup_time"]}) == 2
     assert len({d["task"]["worker"] for d in lines["process"].values()}) == 2
 
 

@@ -1,10 +1,12 @@
 """Batch benchmark: throughput on 1 and 2 workers, against the serial loop; memory per worker;
 per-task overhead of the process and Dask executors.
 
-    python -m cxopt.batch.bench --instance paper_utah_mit_sphere --starts 48 --out results/batch_bench.md
+    python -m cxopt.batch.bench --instance utah_mit_sphere --starts 160 --out results/batch_bench.md
 
 Every throughput run is a fresh Python process (no compiled NLP carried over) running the whole
-batch into a new file: its wall time includes starting the workers and each worker's NLP build.
+batch into a new file: its wall time, from before importing cxopt, includes the preparation in
+the main process (warm starts, NLP build: :mod:`cxopt.batch.prepare`), starting the workers and
+any NLP build in them. "first result" is the time from that start to the first finished task.
 The overhead runs send ``--echo`` no-op tasks through each executor and time them from the first
 result to the last (pool start-up excluded): overhead per task = workers × time / tasks.
 """
@@ -51,14 +53,15 @@ def batch_run(instance: str, starts: int, seed: int, executor: str, workers: int
     """``run_batch`` in a fresh process; its report plus the peak memory per worker [MiB]."""
     d = _child(f"""
 import json, time
-t = time.perf_counter()
+t, t_unix = time.perf_counter(), time.time()
 from cxopt.batch import run_batch
 r = run_batch([{instance!r}], {starts}, {str(out)!r}, seed={seed}, executor={executor!r}, workers={workers},
               progress=False)
-d = r.to_dict(); d["outer_wall_time"] = time.perf_counter() - t
+d = r.to_dict(); d["outer_wall_time"] = time.perf_counter() - t; d["started"] = t_unix
 print(json.dumps(d))
 """)
     tasks = [json.loads(line)["task"] for line in out.read_text().splitlines()]
+    d["first_result"] = min((t["finished"] for t in tasks), default=d["started"]) - d["started"]
     rss: dict[str, float] = {}
     for t in tasks:
         if t.get("max_rss_mb") is not None:
@@ -140,7 +143,9 @@ def _markdown(args, rows: dict, over: dict, load, command: str) -> str:
         wall = r.get("outer_wall_time", r["wall_time"])
         rss = r.get("rss_per_worker_mb") or {}
         steady, share = r.get("steady_tasks_per_second"), r.get("cpu_share")
+        first, prep = r.get("first_result"), r.get("prepare_time")
         body.append([name, str(tasks), str(r["verified"]), str(r["grasps"]), f"{wall:.1f}",
+                     "-" if prep is None else f"{prep:.1f}", "-" if first is None else f"{first:.1f}",
                      f"{tasks / wall:.2f}", "-" if steady is None else f"{steady:.2f}",
                      "-" if share is None else f"{share:.2f}", f"{base / wall:.2f}",
                      f"{p1 / wall:.2f}" if name.startswith("process") else "-",
@@ -149,7 +154,8 @@ def _markdown(args, rows: dict, over: dict, load, command: str) -> str:
     speed = p1 / p2
     s1, s2 = rows["process × 1"]["steady_tasks_per_second"], rows["process × 2"]["steady_tasks_per_second"]
     sd2 = rows["dask × 2"]["steady_tasks_per_second"]
-    table = markdown_table(["run", "tasks", "verified", "distinct grasps", "wall [s]", "tasks/s", "steady tasks/s",
+    table = markdown_table(["run", "tasks", "verified", "distinct grasps", "wall [s]", "prepare [s]",
+                            "first result [s]", "tasks/s", "steady tasks/s",
                             "CPU share", "vs serial loop", "vs process × 1", "peak memory per worker [MiB]"], body)
     otable = markdown_table(["executor (2 workers)", "no-op tasks", "time [s]", "overhead per task [ms]"],
                             [[ex, str(o["tasks"]), f"{o['time']:.2f}", f"{o['per_task'] * 1e3:.2f}"]
@@ -160,7 +166,9 @@ Regenerate: `{command}`
 
 Instance `{args.instance}`, {args.starts} starts (seed {args.seed}), formulation `optimal`; one
 fresh process per run, wall time from before importing cxopt to the end of the batch (worker start-up and
-each worker's NLP build included). "serial loop" is `cxopt.pipeline.run` (no batch machinery).
+any NLP build included). "serial loop" is `cxopt.pipeline.run` (no batch machinery). "prepare": the
+main process computing the warm starts once (and, for workers forked from it, building the NLP they
+inherit) before the workers take tasks; "first result": from the start to the first finished task.
 Machine: {os.cpu_count()} cores, shared with other jobs; load average (1/5/15 min) before the runs
 {load[0]:.2f} / {load[1]:.2f} / {load[2]:.2f}, after {load[3]:.2f} / {load[4]:.2f} / {load[5]:.2f}.
 

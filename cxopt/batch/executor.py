@@ -1,8 +1,12 @@
 """Executors run task functions and yield each task with its outcome as it finishes.
 
-Every executor has ``run(tasks) -> iterator of (task, outcome)`` where the outcome is the task
-function's return value, or a :class:`Failure` when it raised (``error``), ran past the time
-limit (``timeout``) or took its worker down (``crashed``). A failure never stops the run.
+Every executor has ``run(tasks, init=None) -> iterator of (task, outcome)`` where the outcome is
+the task function's return value, or a :class:`Failure` when it raised (``error``), ran past the
+time limit (``timeout``) or took its worker down (``crashed``). A failure never stops the run.
+``init`` (a picklable callable, no arguments) runs once in each worker process before its first
+task (and in a worker that replaces one); it may only save the tasks work, so an ``init`` that
+raises is ignored (:func:`run_init`). ``inherits`` tells whether the workers start as copies of
+this process (so they inherit its caches).
 
 * ``serial`` (:class:`SerialExecutor`): in this process, one task at a time.
 * ``process`` (:class:`~cxopt.batch.pool.ProcessExecutor`): worker processes, each killed and
@@ -12,7 +16,9 @@ limit (``timeout``) or took its worker down (``crashed``). A failure never stops
 
 from __future__ import annotations
 
+import multiprocessing as mp
 import signal
+import sys
 import threading
 import time
 import traceback
@@ -23,6 +29,8 @@ from ..errors import InputError
 from .work import run_task, worker_id
 
 EXECUTORS = ("serial", "process", "dask")
+# workers may be forked from this process (Linux; elsewhere fork is unsafe or missing: spawn)
+FORK = sys.platform.startswith("linux") and "fork" in mp.get_all_start_methods()
 
 
 @dataclass(frozen=True)
@@ -43,6 +51,16 @@ def error_message(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {exc}{where}".replace("\n", " ")
 
 
+def run_init(init: Callable | None) -> None:
+    """Call a worker's ``init`` if any; an exception is ignored (the tasks run without it)."""
+    if init is None:
+        return
+    try:
+        init()
+    except Exception:                            # noqa: BLE001 - see the module doc
+        pass
+
+
 class _Timeout(BaseException):
     pass
 
@@ -53,11 +71,13 @@ class SerialExecutor:
 
     name = "serial"
     workers = 1
+    inherits = True
 
     def __init__(self, time_limit: float | None = None, fn: Callable = run_task):
         self.time_limit, self.fn = time_limit, fn
 
-    def run(self, tasks: Iterable) -> Iterator[tuple]:
+    def run(self, tasks: Iterable, init: Callable | None = None) -> Iterator[tuple]:
+        run_init(init)
         use_alarm = bool(self.time_limit) and threading.current_thread() is threading.main_thread()
         for task in tasks:
             t0 = time.perf_counter()

@@ -1,11 +1,13 @@
 """The ``process`` executor: a small pool of worker processes with per-task deadlines.
 
-Each worker is a ``multiprocessing`` process (``spawn``) with its own pipe, running one task at a
-time. A worker past its task's deadline is killed (SIGKILL) and replaced; a worker that dies is
-replaced too; the task is reported as a :class:`~cxopt.batch.executor.Failure` either way. Pipes
-are per worker, so killing one never corrupts another's channel. Workers ignore SIGINT: on
-Ctrl-C the main process stops them. A worker keeps its caches (instances, compiled NLPs)
-for its whole life.
+Each worker is a ``multiprocessing`` process with its own pipe, running one task at a time. It
+is forked where the platform can (``fork``: it starts at once with this process's imports and
+caches, e.g. the compiled NLP of :mod:`cxopt.batch.prepare`; a replacement too), else spawned;
+``init`` (a picklable callable) runs in each worker before its first task. A worker past its
+task's deadline is killed (SIGKILL) and replaced; a worker that dies is replaced too; the task is
+reported as a :class:`~cxopt.batch.executor.Failure` either way. Pipes are per worker, so
+killing one never corrupts another's channel. Workers ignore SIGINT: on Ctrl-C the main process
+stops them. A worker keeps its caches (instances, compiled NLPs) for its whole life.
 """
 
 from __future__ import annotations
@@ -18,14 +20,15 @@ from collections import deque
 from multiprocessing.connection import wait
 from typing import Callable, Iterable, Iterator
 
-from .executor import Failure, error_message
+from .executor import FORK, Failure, error_message, run_init
 from .work import run_task
 
 SHUTDOWN_WAIT = 5.0   # [s] a worker gets to exit before it is killed
 
 
-def _worker_main(conn, fn: Callable) -> None:
+def _worker_main(conn, fn: Callable, init: Callable | None = None) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    run_init(init)
     while True:
         try:
             task = conn.recv()
@@ -41,9 +44,9 @@ def _worker_main(conn, fn: Callable) -> None:
 
 
 class _Worker:
-    def __init__(self, ctx, fn: Callable):
+    def __init__(self, ctx, fn: Callable, init: Callable | None = None):
         self.conn, child = ctx.Pipe()
-        self.proc = ctx.Process(target=_worker_main, args=(child, fn), daemon=True)
+        self.proc = ctx.Process(target=_worker_main, args=(child, fn, init), daemon=True)
         self.proc.start()
         child.close()
         self.task = None
@@ -69,19 +72,27 @@ class _Worker:
         self.kill()
 
 
+def default_start_method() -> str:
+    return "fork" if FORK else "spawn"
+
+
 class ProcessExecutor:
-    """``workers`` worker processes; a task may run ``time_limit`` seconds (None: no limit)."""
+    """``workers`` worker processes; a task may run ``time_limit`` seconds (None: no limit).
+    ``inherits``: the workers are forked, so they inherit what this process prepared."""
 
     name = "process"
 
     def __init__(self, workers: int = 2, time_limit: float | None = None, fn: Callable = run_task,
-                 start_method: str = "spawn"):
+                 start_method: str | None = None):
         self.workers, self.time_limit, self.fn = int(workers), time_limit, fn
-        self.ctx = mp.get_context(start_method)
+        self.start_method = start_method or default_start_method()
+        self.ctx = mp.get_context(self.start_method)
+        self.inherits = self.start_method == "fork"
 
-    def run(self, tasks: Iterable) -> Iterator[tuple]:
+    def run(self, tasks: Iterable, init: Callable | None = None) -> Iterator[tuple]:
         queue = deque(tasks)
-        pool = [_Worker(self.ctx, self.fn) for _ in range(min(self.workers, len(queue)))]
+        new = lambda: _Worker(self.ctx, self.fn, init)  # noqa: E731
+        pool = [new() for _ in range(min(self.workers, len(queue)))]
         try:
             while True:
                 for i, w in enumerate(pool):
@@ -92,7 +103,7 @@ class ProcessExecutor:
                         except OSError:                   # the worker died idle: the task counts as crashed
                             w.task = None
                             w.kill()
-                            pool[i] = _Worker(self.ctx, self.fn)
+                            pool[i] = new()
                             yield task, Failure("crashed", "worker process ended before taking the task", w.name, 0.0)
                 busy = [w for w in pool if w.task is not None]
                 if not busy:
@@ -110,7 +121,7 @@ class ProcessExecutor:
                     task, w.task = w.task, None
                     if replace:
                         w.kill()
-                        pool[i] = _Worker(self.ctx, self.fn)
+                        pool[i] = new()
                     yield task, out
         finally:
             for w in pool:

@@ -4,29 +4,34 @@
     report.instances      # per-instance summaries (cxopt.batch.summary)
 
 Tasks already in ``out`` (same key) are skipped; each finished task is appended as one whole
-line, failures included, so a batch stopped at any moment finishes when run again.
+line, failures included, so a batch stopped at any moment finishes when run again. Before the
+workers take tasks, this process prepares the first instance's warm starts (and, for workers
+forked from it, its compiled NLP): :mod:`cxopt.batch.prepare`.
 """
 
 from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass, field
+from functools import partial
 from pathlib import Path
 
 from ..errors import InputError
 from .executor import Failure, make_executor
+from .prepare import prepare
 from .progress import Progress
 from .sink import Sink, line_key
 from .summary import is_verified, summarise
 from .tasks import make_tasks
-from .work import failure_line, run_task
+from .work import failure_line, install_starts, run_task
 
 
 @dataclass
 class BatchReport:
     """One run of a batch: task counts, this run's ``wall_time`` [s] and rate, the largest worker
-    memory seen [MiB] (None when no task ran), and one summary per instance (all lines of the
-    batch in ``out``, earlier runs included)."""
+    memory seen [MiB] (None when no task ran), one summary per instance (all lines of the batch
+    in ``out``, earlier runs included), and ``prepare_time`` [s], the part of ``wall_time`` this
+    process spent preparing the workers' warm starts and NLP."""
 
     out: str
     executor: str
@@ -39,6 +44,7 @@ class BatchReport:
     tasks_per_second: float
     worker_max_rss_mb: float | None
     instances: list[dict] = field(default_factory=list)
+    prepare_time: float = 0.0
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -75,9 +81,12 @@ def run_batch(sources: list[str], starts: int, out: str | Path, *, formulation: 
         todo = [t for t in tasks if t.key not in sink.done]
         bar = Progress(len(tasks), len(tasks) - len(todo), enabled=progress)
         ex = make_executor(executor, workers, time_limit, scheduler, fn)
+        t_prep = time.perf_counter()
+        starts = prepare(todo, build=ex.inherits) if fn is run_task else {}
+        t_prep = time.perf_counter() - t_prep
         ok = False
         try:
-            for task, outcome in ex.run(todo):
+            for task, outcome in ex.run(todo, init=partial(install_starts, starts) if starts else None):
                 if isinstance(outcome, Failure):
                     outcome = failure_line(instances[task.source], task, outcome.status, outcome.message,
                                            outcome.wall_time, outcome.worker)
@@ -98,4 +107,5 @@ def run_batch(sources: list[str], starts: int, out: str | Path, *, formulation: 
                 mine.append(ln)
     wall = time.perf_counter() - t0
     return BatchReport(str(out), ex.name, getattr(ex, "workers", workers), len(tasks), len(tasks) - len(todo), ran,
-                       failed, wall, ran / wall if wall > 0 else 0.0, max(rss) if rss else None, summarise(mine))
+                       failed, wall, ran / wall if wall > 0 else 0.0, max(rss) if rss else None, summarise(mine),
+                       prepare_time=t_prep)

@@ -3,7 +3,9 @@
 Lines are appended by the batch's main process only, each with one ``write`` followed by
 ``fsync`` (:func:`cxopt.grasp.append_jsonl`). On opening, the lines already there are read:
 their keys are done; a torn last line (the writer was killed mid-write) is cut off so the file
-stays valid. An exclusive lock (``flock``) keeps two batches from writing the same file.
+stays valid. An exclusive lock (``flock``) keeps two batches from writing the same file; a forked
+worker closes its copy of the lock's descriptor, so a worker outliving a killed batch never
+keeps the next run out.
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ from __future__ import annotations
 import fcntl
 import json
 import os
+import weakref
 from pathlib import Path
 
 from ..errors import InputError, ResultFileError
@@ -50,6 +53,19 @@ def line_key(line: dict) -> tuple | None:
         return None
 
 
+_OPEN: "weakref.WeakSet[Sink]" = weakref.WeakSet()
+
+
+def _drop_locks_in_child() -> None:
+    for sink in list(_OPEN):
+        if sink._lock is not None:
+            sink._lock.close()               # this process's descriptor only: the parent keeps the lock
+            sink._lock = None
+
+
+os.register_at_fork(after_in_child=_drop_locks_in_child)
+
+
 class Sink:
     """The output file of one batch: ``done`` keys, :meth:`write` a line; a context manager
     holding the file's lock."""
@@ -71,6 +87,7 @@ class Sink:
         except BlockingIOError:
             self._lock.close()
             raise InputError(self.path, "--out", "another batch is writing this file") from None
+        _OPEN.add(self)
         self.lines = read_lines(self.path, repair=True)
         self.done = {k for k in map(line_key, self.lines) if k is not None}
         return self

@@ -2,14 +2,18 @@
 
 :func:`run_task` solves one start with a :class:`~cxopt.pipeline.Pipeline` kept in a
 per-process cache (one per instance source, formulation, K and seed; the instance is loaded once
-per process), so a worker builds the warm starts and the compiled NLP once, not per task.
+per process), so a worker builds the warm starts and the compiled NLP once, not per task. Warm
+starts handed over by :func:`install_starts` (computed once by the batch's main process, see
+:mod:`cxopt.batch.prepare`) are used instead of computing them: they are deterministic in
+(instance, K, seed).
 The line it returns is the attempt's grasp record (``Grasp.to_dict()``) plus a ``task``
 section: the key fields, ``status`` (``done``, or ``error`` / ``timeout`` / ``crashed`` for
 :func:`failure_line`), ``worker`` (host:pid), ``wall_time`` [s], ``finished`` (Unix time [s]),
 ``max_rss_mb`` (the worker's peak resident memory [MiB]), ``message``, and for solved tasks
 ``setup_time`` [s], the time this task spent creating the worker's pipeline (None when it was
-already cached: once per worker and settings), and ``cpu_time`` [s], the worker process's CPU
-time during the task (below ``wall_time`` when the machine is busy with other work).
+already cached: at most once per worker and settings; never when the main process built it
+before forking the worker), and ``cpu_time`` [s], the worker process's CPU time during the task
+(below ``wall_time`` when the machine is busy with other work).
 """
 
 from __future__ import annotations
@@ -26,6 +30,7 @@ from .tasks import Task
 PIPELINE_CACHE_SIZE = 8
 _INSTANCES: dict[str, object] = {}
 _PIPELINES: OrderedDict[tuple, object] = OrderedDict()
+_STARTS: dict[tuple, list] = {}
 
 
 def worker_id() -> str:
@@ -46,18 +51,56 @@ def instance_of(source: str):
     return _INSTANCES[source]
 
 
+def starts_key(task: Task) -> tuple:
+    """What a task's warm starts depend on: (source, K, seed)."""
+    return (task.source, task.starts, task.seed)
+
+
+def warm_starts(task: Task) -> list:
+    """The warm starts of the task's settings, computed here (a fresh pipeline, not cached)."""
+    from ..pipeline import Pipeline
+
+    return Pipeline(instance_of(task.source), task.formulation, task.starts, task.seed).starts
+
+
+def install_starts(starts: dict[tuple, list]) -> None:
+    """Hand this process warm starts computed elsewhere, {:func:`starts_key`: [WarmStart]}:
+    pipelines created from now on use them instead of computing their own."""
+    _STARTS.update(starts)
+
+
+def known_starts(task: Task) -> list | None:
+    """The task's warm starts if this process has them (installed, or in a cached pipeline)."""
+    if starts_key(task) in _STARTS:
+        return _STARTS[starts_key(task)]
+    for (source, _, k, seed), pipe in _PIPELINES.items():
+        if (source, k, seed) == starts_key(task):
+            return pipe.starts
+    return None
+
+
+def new_pipeline(task: Task):
+    """A :class:`~cxopt.pipeline.Pipeline` for the task's settings, with the installed warm starts
+    if any (set as the value of its cached ``starts``)."""
+    from ..pipeline import Pipeline
+
+    pipe = Pipeline(instance_of(task.source), task.formulation, task.starts, task.seed)
+    given = _STARTS.get(starts_key(task))
+    if given is not None:
+        pipe.__dict__["starts"] = given            # a cached_property reads its value from __dict__
+    return pipe
+
+
 def pipeline_for(task: Task) -> tuple[object, float | None]:
     """The process's :class:`~cxopt.pipeline.Pipeline` for the task's settings (LRU cache), and
     the seconds spent creating it (instance, warm starts, NLP build) — None when it was cached."""
-    from ..pipeline import Pipeline
-
     key = (task.source, task.formulation, task.starts, task.seed)
     pipe = _PIPELINES.get(key)
     if pipe is not None:
         _PIPELINES.move_to_end(key)
         return pipe, None
     t0 = time.perf_counter()
-    pipe = Pipeline(instance_of(task.source), task.formulation, task.starts, task.seed)
+    pipe = new_pipeline(task)
     if pipe.starts:
         pipe.nlp                                   # noqa: B018 - build (or load) the compiled NLP now
     _PIPELINES[key] = pipe
