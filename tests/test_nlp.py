@@ -126,22 +126,12 @@ def _check_derivatives(nlp, contacts, seed=0):
     lam = rng.normal(0, 1, nlp.layout.m) * nlp.layout.curvature_mask()
     lam_f = 0.7
 
-    # the objective's curvature: f_curvature exactly, the barrier terms by their Gauss–Newton part
-    pb = nlp.problem
-    zs = nlp.layout.z()
-    grad_fc = ca.Function("grad_fc", [zs, pb.p], [ca.gradient(pb.f_curvature, zs)])
-    gn = ca.SX.zeros(zs.numel(), zs.numel())
-    for weight, gk, c in pb.gauss_newton:
-        gk_grad = ca.gradient(gk, zs)
-        gn = gn + weight / (gk + c) ** 2 * ca.mtimes(gk_grad, gk_grad.T)
-    gn_f = ca.Function("gn", [zs, pb.p], [gn])
-
     def grad_lag(v):
-        return lam_f * np.array(grad_fc(v, p)).ravel() + np.array(ca.densify(jac_f(v, p)[1])).T @ lam
+        return lam_f * np.array(grad_f(v, p)[1]).ravel() + np.array(ca.densify(jac_f(v, p)[1])).T @ lam
 
     H = np.array(ca.densify(hess_f(z, p, lam_f, lam)))
     H = (np.triu(H) + np.triu(H, 1).T)[:, cols]
-    H_fd = _fd_jacobian(grad_lag, z, cols) + lam_f * np.array(gn_f(z, p))[:, cols]
+    H_fd = _fd_jacobian(grad_lag, z, cols)
     assert np.max(np.abs(H - H_fd)) < 1e-4 * max(1.0, np.max(np.abs(H_fd)))
 
 

@@ -46,9 +46,6 @@ class Problem:
         relaxed: (block, label, lower bound) of self-collision rows whose bound was lowered
             (links that sit side by side closer than margin + sphere error, see
             :func:`_relax_by_samples`).
-        f_curvature: the part of f whose exact Hessian Ipopt gets; gauss_newton: (weight, g,
-            c) of each −weight·log(g + c) term of f outside it, which enters the Hessian as
-            weight·∇g∇gᵀ/(g + c)².
     """
 
     instance: object
@@ -65,8 +62,6 @@ class Problem:
     q_min: float
     relaxed: list = field(default_factory=list)
     build_time: float = 0.0
-    f_curvature: ca.SX | None = None
-    gauss_newton: list = field(default_factory=list)
 
 
 def default_slots(instance) -> int:
@@ -203,27 +198,19 @@ def assemble(instance, form: Formulation, slots: int | None = None) -> Problem:
         f = f - wq * (t if t is not None else sur.value(0))
     if form.quality != "off":
         f = f + wf * sur.force_norm2()
-    f_curv = f
-    gauss_newton = []
     if form.singularity == "barrier" and n_slots:
-        c2 = th.singularity_min ** 2
-        bar = ca.vertcat(*[-ca.log(c.gram_det + c2) for c in sur.slots])
+        bar = ca.vertcat(*[-ca.log(c.gram_det + th.singularity_min ** 2) for c in sur.slots])
         f = f + ws * ca.dot(w_bar, bar)
-        # its Hessian: the Gauss–Newton part only, Σ w ∇g∇gᵀ/(g + c)² (PSD; the curvature of the
-        # Gram determinants g is most of the Hessian's cost and the barrier is a small regulariser)
-        gauss_newton = [(ws * w_bar[k], c.gram_det, c2) for k, c in enumerate(sur.slots)]
-    rest = ca.SX(0)
     if sym.n:
         scale = np.array([_range(v) for v in sym.variables])
-        rest = rest + wp * ca.sumsqr((sym.x - x_ref) / ca.DM(scale))
+        f = f + wp * ca.sumsqr((sym.x - x_ref) / ca.DM(scale))
     if slack_terms:
-        rest = rest + wpen * sum(slack_terms)
+        f = f + wpen * sum(slack_terms)
     if form.free_contacts and form.quality != "off":
         # penalised complementarity Σ d_l φ̄_l (exact-penalty style; the rows d_l φ̄_l ≤ ε bound it)
-        rest = rest + wc * ca.sum1(sur.complementarity_rows().expr)
-    return Problem(instance, form, sym, sur, lay, f + rest, ca.vertcat(x_ref, w_bar, sel, weights), params,
-                   candidates, payload_rows, K, q_min, relaxed, f_curvature=f_curv + rest,
-                   gauss_newton=gauss_newton)
+        f = f + wc * ca.sum1(sur.complementarity_rows().expr)
+    return Problem(instance, form, sym, sur, lay, f, ca.vertcat(x_ref, w_bar, sel, weights), params, candidates,
+                   payload_rows, K, q_min, relaxed)
 
 
 WEIGHT_ORDER = ("quality", "force", "singularity", "proximity", "penalty", "complementarity")

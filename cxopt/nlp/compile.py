@@ -85,17 +85,16 @@ def make_solver(problem, jit: bool) -> CompiledNLP:
     err = ""
     solver = None
     curvature = lay.curvature_mask()
-    hessian_terms = (problem.f_curvature, problem.gauss_newton)
     if jit:
         try:
-            solver = _compiled_solver(nlp, opts, curvature, hessian_terms)
+            solver = _compiled_solver(nlp, opts, curvature)
         except Exception as exc:  # noqa: BLE001 - any compiler/loader failure means: interpret
             err = f"{type(exc).__name__}: {exc}"
     used_jit = solver is not None
     if solver is None:
         options = _solver_options(opts)
-        if not curvature.all() or problem.gauss_newton:
-            funcs = _oracles(nlp, curvature, *hessian_terms)
+        if not curvature.all():
+            funcs = _oracles(nlp, curvature)
             options["hess_lag"], options["jac_g"] = funcs[4], funcs[3]
         solver = ca.nlpsol("cxopt_nlp", "ipopt", nlp, options)
     compile_time = time.perf_counter() - t0
@@ -111,21 +110,15 @@ def make_solver(problem, jit: bool) -> CompiledNLP:
 
 
 # ---------------------------------------------------------------------------------------------
-def _oracles(nlp: dict, curvature=None, f_curvature=None, gauss_newton=()) -> list[ca.Function]:
+def _oracles(nlp: dict, curvature=None) -> list[ca.Function]:
     """The five functions Ipopt needs, with CasADi's names and signatures. ``curvature``
-    (shape=(m,), 0/1): rows whose second derivatives enter the Hessian (default all).
-    ``f_curvature``: the part of f differentiated twice (default f); ``gauss_newton``:
-    (weight, g, c) of −weight·log(g + c) terms outside it, entering as weight·∇g∇gᵀ/(g + c)²."""
+    (shape=(m,), 0/1): rows whose second derivatives enter the Hessian (default all)."""
     x, p, f, g = nlp["x"], nlp["p"], nlp["f"], nlp["g"]
     lam_f = ca.SX.sym("lam_f")
     lam_g = ca.SX.sym("lam_g", g.numel(), 1)
     keep = np.flatnonzero(np.ones(g.numel()) if curvature is None else np.asarray(curvature))
-    lag = lam_f * (f if f_curvature is None else f_curvature) + (ca.dot(lam_g[keep], g[keep]) if len(keep) else 0)
-    hess = ca.hessian(lag, x)[0]
-    for weight, gk, c in gauss_newton:
-        grad = ca.gradient(gk, x)
-        hess = hess + (lam_f * weight / (gk + c) ** 2) * ca.mtimes(grad, grad.T)
-    hess = ca.triu(hess)
+    lag = lam_f * f + (ca.dot(lam_g[keep], g[keep]) if len(keep) else 0)
+    hess = ca.triu(ca.hessian(lag, x)[0])
     return [
         ca.Function("nlp_f", [x, p], [f], ["x", "p"], ["f"]),
         ca.Function("nlp_g", [x, p], [g], ["x", "p"], ["g"]),
@@ -155,8 +148,8 @@ def _jacobian(g, x, curvature):
     return ca.vertcat(*parts)
 
 
-def _compiled_solver(nlp: dict, opts: dict, curvature, hessian_terms) -> ca.Function:
-    funcs = _oracles(nlp, curvature, *hessian_terms)[2:]
+def _compiled_solver(nlp: dict, opts: dict, curvature) -> ca.Function:
+    funcs = _oracles(nlp, curvature)[2:]
     size = sum(fn.n_instructions() for fn in funcs)
     if size > JIT_MAX_INSTRUCTIONS:
         raise RuntimeError(f"{size} instructions > CXOPT_JIT_MAX_INSTRUCTIONS = {JIT_MAX_INSTRUCTIONS} "
