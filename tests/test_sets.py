@@ -185,6 +185,51 @@ def test_singularity_measure_agrees_with_the_nlp_gram(paper, link):
     assert d_s > 0
     assert d_s == pytest.approx(math.sqrt(np.linalg.det(gram)), rel=1e-9, abs=1e-15)
 
+PLANAR3 = """
+name = "planar3"
+hand = "utah_mit"
+[joints]
+free = ["index_proximal", "index_medial", "index_distal", "thumb_proximal", "thumb_medial"]
+values = { thumb_roll = -13.0 }
+[[payloads]]
+name = "ball"
+shape = "sphere"
+radius = 0.03
+position = [0.05, 0.0, 0.05]
+"""
+
+
+def test_planar_three_joint_finger_uses_its_generic_rank(write_toml):
+    """Three parallel free joints: J (3×3) has rank 2 everywhere; d_s is the product of its two
+    generic singular values, regular when bent, singular when stretched; the NLP's smooth d_s²
+    (e_2 of the Gram matrix) equals it."""
+    import casadi as ca
+
+    from cxopt.nlp import SymbolicPoint
+    from cxopt.nlp.rows import contact_jacobian_measure
+    from cxopt.sets.singularity import generic_rank
+
+    inst = load_instance(write_toml(PLANAR3))
+    assert generic_rank(inst, "index_distal") == 2 and generic_rank(inst, "index_proximal") == 1
+    s = NearSingularity(inst, "index")
+    bent = _cfg(inst, index_proximal=30, index_medial=40, index_distal=20)
+    J = s.jacobian(bent, *s.contact_point(bent))
+    assert J.shape == (3, 3) and np.linalg.matrix_rank(J, tol=1e-9) == 2
+    assert s.measure(bent) > s.d_min and not s.contains(bent)
+    straight = _cfg(inst, index_proximal=0, index_medial=0, index_distal=0)
+    assert s.contains(straight)
+    sym = SymbolicPoint(inst)
+    f = ca.Function("m", [sym.x], [contact_jacobian_measure(sym, "index_distal", 0),
+                                   sym.link_contact("index_distal", 0).point])
+    x = np.array([math.radians(v) for v in (30, 40, 20, 10, 20)])
+    d2, point = (np.array(v) for v in f(x))
+    q = inst.q_nominal.copy()
+    for v, val in zip(sym.variables, x):
+        q[v.index] = val
+    cfg = Configuration(inst, q, [(p.position, p.quaternion) for p in inst.payloads])
+    assert math.sqrt(float(d2.ravel()[0])) == pytest.approx(s.measure(cfg, "index_distal", point.ravel()), rel=1e-8)
+
+
 def test_joint_limits(paper):
     s = JointLimits(paper)
     cfg = _cfg(paper, index_proximal=45)

@@ -14,8 +14,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-# roll before distal: with roll frozen, three parallel pitch axes make a planar finger whose
-# contact-point Jacobian has rank 2, so the singularity set (∏σ_i > d_s,min) rejects every grasp
+# roll before distal: each step adds an out-of-plane joint before the third parallel pitch joint
+# (results/scaling.md was measured with this order; a planar three-joint finger is handled by the
+# generic-rank d_s of cxopt.sets.singularity)
 UTAH_PAIR = ["thumb_proximal", "index_proximal", "thumb_medial", "index_medial", "thumb_roll", "index_roll",
              "thumb_distal", "index_distal"]
 UTAH_MIDDLE = ["middle_roll", "middle_proximal", "middle_medial", "middle_distal"]

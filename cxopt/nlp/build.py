@@ -84,8 +84,8 @@ def assemble(instance, form: Formulation, slots: int | None = None) -> Problem:
     def gram_det(link, j):
         if form.singularity == "off":
             return ca.SX(1.0)
-        M = R.contact_jacobian_gram(sym, link, j)
-        return ca.SX(1.0) if M is None else ca.det(M)
+        d2 = R.contact_jacobian_measure(sym, link, j)
+        return ca.SX(1.0) if d2 is None else d2
 
     sur = WrenchSurrogate.build(sym, candidates, K, sm.cone_epsilon, gram_det)
     sym.quality = sur

@@ -136,15 +136,16 @@ def surface_samples(shape, n: int = 200) -> np.ndarray:
 
 
 def singularity_rows(sym, contacts: list[tuple[str, int]], d_min: float) -> Rows:
-    """Ψ_ds≤ds,min: d_s² − d_min² per (link, payload) contact [m^(2·min(3,k))], d_s = ∏σ(J) of
-    the translational Jacobian J shape=(3, k) of the link's contact point w.r.t. the k free
-    joints moving the link (contacts whose link no free joint moves are left out)."""
+    """Ψ_ds≤ds,min: d_s² − d_min² per (link, payload) contact [m^(2r)], d_s = ∏ of the r
+    generic singular values of the translational Jacobian J shape=(3, k) of the link's contact
+    point w.r.t. the k free joints moving the link (:mod:`cxopt.sets.singularity`; contacts
+    whose link no free joint moves are left out)."""
     exprs, labels = [], []
     for link, j in contacts:
-        M = contact_jacobian_gram(sym, link, j)
-        if M is None:
+        d2 = contact_jacobian_measure(sym, link, j)
+        if d2 is None:
             continue
-        exprs.append(ca.det(M) - d_min * d_min)
+        exprs.append(d2 - d_min * d_min)
         labels.append(f"{link}|{sym.instance.payloads[j].name}")
     return Rows.of(exprs, labels)
 
@@ -161,3 +162,20 @@ def contact_jacobian_gram(sym, link: str, j: int):
     local = ca.mtimes(R.T, sym.link_contact(link, j).point - p)
     J = sym.kin.point_jacobian(sym.q, link, local)[:, cols]
     return ca.mtimes(J, J.T) if len(cols) >= 3 else ca.mtimes(J.T, J)
+
+
+def contact_jacobian_measure(sym, link: str, j: int):
+    """d_s² [m^(2r)] of ``link``'s contact point: e_r of the Gram matrix G of
+    :func:`contact_jacobian_gram` (the sum of its r×r principal minors; det G when r is its
+    size), r the Jacobian's generic rank; None if no free joint moves the link."""
+    from itertools import combinations
+
+    from ..sets.singularity import generic_rank
+
+    G = contact_jacobian_gram(sym, link, j)
+    if G is None:
+        return None
+    r, n = generic_rank(sym.instance, link), G.shape[0]
+    if r >= n:
+        return ca.det(G)
+    return sum((ca.det(G[list(c), list(c)]) for c in combinations(range(n), r)), ca.SX(0))
