@@ -146,7 +146,8 @@ def assemble(instance, form: Formulation, slots: int | None = None) -> Problem:
             add(s.name, R.obstacle_rows(sym, hand_parts(hand)[s.part], k), 0.0, INF, form.obstacles,
                 curvature=sm.clearance_curvature)
         elif isinstance(s, PayloadPayloadCollision) and form.obstacles != "off":
-            add(s.name, R.payload_pair_rows(sym, s.a, s.b), 0.0, INF, form.obstacles,
+            # payloads keep apart by more than the contact band (their contact carries no force here)
+            add(s.name, R.payload_pair_rows(sym, s.a, s.b), 1.1 * th.contact_tolerance, INF, form.obstacles,
                 curvature=sm.clearance_curvature)
         elif isinstance(s, QualityAtLeast) and form.quality == "constraint":
             # σ_j ≥ Q_min (the set's smooth form is Q_min − σ_j ≤ 0); Q_min is a bound, set per solve

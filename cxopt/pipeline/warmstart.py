@@ -99,6 +99,7 @@ class WarmStarter:
         s = self.settings
         out: list[WarmStart] = []
         base = self.space.nominal()
+        n_payloads = len(self.instance.payloads)
         finger_u = {f: _sobol(len(self.finger_idx[f]), s.samples_per_finger, rng) for f in self.fingers}
         for pose in self._pose_samples(rng):
             x_pose = base.copy()
@@ -124,6 +125,8 @@ class WarmStarter:
                     values, d = kept[f][rng.integers(len(kept[f]))]
                     x[self.finger_idx[f]] = values
                     contacts.append(d)
+                if any(sum(d.payload == j for d in contacts) < 2 for j in range(n_payloads)):
+                    continue                      # every payload needs two contacts to be held
                 cfg = self.space.point(x)
                 if any(p.contains(cfg) for p in self.pairs):
                     continue
