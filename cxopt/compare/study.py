@@ -60,7 +60,7 @@ contact (grid: each active finger; solver: its active contacts) from the payload
 (`cxopt/compare/metrics.py`). *Exact set-membership tests*: every exact test of a CX-space set
 (`cxopt/compare/counting.py`); the solver also evaluates every set's smooth form once per NLP
 iteration. Wall times include the solver's NLP build and warm starts. The grid's high Q at
-resolution 10 comes from penetration: at finer resolutions its best Q falls below the solver's
+resolution 10 comes from penetration: on the paper's instance, at finer resolutions its best Q falls below the solver's
 (`results/grid_resolution.md`).
 
 """ + "\n".join(sections))
