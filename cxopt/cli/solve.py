@@ -50,8 +50,10 @@ def run(args) -> int:
             "attempts": [{k: v for k, v in vars(a).items() if k not in ("grasp", "configuration")}
                          for a in report.attempts]}, indent=1))
         return 0 if report.grasps else 1
+    fewer = (f" (of {args.starts} asked: the warm starter found no more distinct samples near contact)"
+             if 0 < len(report.attempts) < args.starts else "")
     print(f"instance {inst.name} (CX dim {inst.cx_dim}), formulation {report.formulation}, "
-          f"{len(report.attempts)} starts, seed {report.seed}")
+          f"{len(report.attempts)} starts{fewer}, seed {report.seed}")
     print(format_table(["start", "Ipopt status", "iter", "ms", "verified", "Q", "reasons"], _attempt_rows(report)))
     t = report.timings
     print("time: " + ", ".join(f"{k.replace('_', ' ')} {v:.2f} s" for k, v in t.items()))
