@@ -198,6 +198,13 @@ def test_solve_paper_contacts_on_thumb_and_index(paper_nlp, paper):
     assert warm.success and abs(warm.objective - res.objective) < 1e-6
 
 
+def test_a_failed_solve_is_retried_once_and_reported(paper_nlp):
+    res = paper_nlp.solve(START, options={"max_iter": 1})     # both runs stop after one iteration
+    assert not res.success and res.status == "Maximum_Iterations_Exceeded"
+    assert [p["phase"] for p in res.phases] == ["fixed (first try)", "fixed"]
+    assert res.iterations == sum(p["iterations"] for p in res.phases) == 2
+
+
 def test_smooth_sets_agree_with_nlp_rows(paper_nlp, paper):
     sym = paper_nlp.problem.sym
     f_nlp = ca.Function("a", [sym.x], [paper_nlp.block("payload[thumb|ball]").expr])

@@ -33,6 +33,8 @@ def test_shipped_formulations_load_and_have_their_page():
     ('[smoothing]\nclearance_curvature = 1\n', "smoothing.clearance_curvature"),
     ('[ipopt]\nprint_level = 5\n', "ipopt.print_level"),
     ('[ipopt]\nhessian_approximation = "bfgs"\n', "ipopt.hessian_approximation"),
+    ('[ipopt_retry]\nsb = "no"\n', "ipopt_retry.sb"),
+    ('[ipopt_retry]\nmu_init = [1]\n', "ipopt_retry.mu_init"),
     ('colour = "red"\n', "colour"),
 ])
 def test_bad_files_name_file_and_key(tmp_path, text, key):
@@ -57,3 +59,10 @@ def test_weights_do_not_change_the_compiled_key():
     other = dataclasses.replace(base, weights=dataclasses.replace(base.weights, force=0.5), ipopt={"tol": 1e-4})
     assert other.key == base.key
     assert dataclasses.replace(base, self_collision="off").key != base.key
+
+
+def test_retry_options(tmp_path):
+    assert load_formulation("optimal").ipopt_retry["mu_strategy"] == "monotone"
+    path = tmp_path / "noretry.toml"
+    path.write_text("[ipopt_retry]\n")
+    assert load_formulation(path).ipopt_retry == {}            # an empty table: no retry
