@@ -205,6 +205,15 @@ def test_a_failed_solve_is_retried_once_and_reported(paper_nlp):
     assert res.iterations == sum(p["iterations"] for p in res.phases) == 2
 
 
+def test_offsets_shift_active_contact_rows_only(paper_nlp):
+    res = paper_nlp.solve(START, offsets={("thumb_proximal", "ball"): -5e-4, ("middle_distal", "ball"): 1e-3})
+    assert res.success
+    d = {c.link: c.distance for c in res.contacts}
+    assert d["thumb_proximal"] == pytest.approx(5e-4, abs=1e-7)      # held at −δ
+    assert abs(d["index_distal"]) < 1e-7                              # not offset
+    assert "middle_distal" not in d                                   # not active: ignored
+
+
 def test_smooth_sets_agree_with_nlp_rows(paper_nlp, paper):
     sym = paper_nlp.problem.sym
     f_nlp = ca.Function("a", [sym.x], [paper_nlp.block("payload[thumb|ball]").expr])

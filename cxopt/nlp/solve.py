@@ -272,7 +272,8 @@ class NLP:
         return None
 
     # ------------------------------------------------------------------ solve
-    def solve(self, x0, options: dict | None = None, contacts=None, x_ref=None) -> NLPResult:
+    def solve(self, x0, options: dict | None = None, contacts=None, x_ref=None,
+              offsets: dict | None = None) -> NLPResult:
         """Solve from ``x0`` (see :meth:`start_vector`) with ``contacts`` (default: the NLP's).
 
         ``options``: Ipopt options for this call only (e.g. ``{"max_iter": 50}``; one Ipopt object
@@ -281,13 +282,15 @@ class NLP:
         solve picks the contacts, then a fixed-contact solve polishes them; with
         ``"complementarity"`` only the first. A fixed-contact solve that fails in Ipopt is tried
         once more from the same start with the formulation's ``ipopt_retry`` options (both runs
-        are in ``phases``; iterations and wall time count both).
+        are in ``phases``; iterations and wall time count both). ``offsets``: (link, payload
+        name) -> δ [m] for active contacts: their smooth distance row is held at −δ instead of 0
+        (δ = exact − smooth distance at an earlier solution corrects the sphere sets' error).
         """
         t0 = time.perf_counter()
         active = self.contacts if contacts is None else contact_set(self.instance, contacts)
         bigger = self._variant_for(active)
         if bigger is not None:
-            return bigger.solve(x0, options, active, x_ref)
+            return bigger.solve(x0, options, active, x_ref, offsets)
         x = self.start_vector(x0)
         z0 = x0.z if isinstance(x0, NLPResult) and x0.z.shape == (self.layout.n,) else None
         ref = x if x_ref is None else self.start_vector(x_ref)
@@ -295,7 +298,7 @@ class NLP:
         phases: list[dict] = []
         choose = self.formulation.contacts
         if choose == "warm_start":
-            st = self._setting(active, False)
+            st = self._offset(self._setting(active, False), offsets)
             return self._retry(self._run(solver, x, z0, ref, st, t0, phases), st, options, x, z0, ref, t0, phases)
         if choose == "both":  # the first phase only picks contacts: a loose, short solve
             if self._phase1_solver is None or options:
@@ -307,7 +310,7 @@ class NLP:
         if choose == "both" and res.status not in (CONSTANT_INFEASIBLE, NO_CONTACTS):
             names = [p.name for p in self.instance.payloads]
             chosen = frozenset((c.link, names.index(c.payload)) for c in res.contacts)
-            first, st = res, self._setting(chosen, False)
+            first, st = res, self._offset(self._setting(chosen, False), offsets)
             res = self._run(solver, first.x, first.z, ref, st, t0, phases)
             res = self._retry(res, st, options, first.x, first.z, ref, t0, phases)
         return res
@@ -320,6 +323,24 @@ class NLP:
             return res
         phases[-1]["phase"] = "fixed (first try)"
         return self._run(self._solver({**retry, **(options or {})}), x, z0, ref, st, t0, phases)
+
+    def _offset(self, st: _Setting, offsets: dict | None) -> _Setting:
+        """``st`` with the distance rows of the contacts in ``offsets`` held at −δ."""
+        if not offsets:
+            return st
+        lbg, ubg = st.lbg.copy(), st.ubg.copy()
+        names = [p.name for p in self.instance.payloads]
+        for (link, payload), delta in offsets.items():
+            where = self.problem.payload_rows.get((link, names.index(payload)))
+            if where is None or where[0] not in self.layout.blocks:
+                continue
+            try:
+                row = self.layout.blocks[where[0]].row(where[1])
+            except ValueError:          # a constant row
+                continue
+            if lbg[row] == ubg[row] == 0.0:  # active contacts only
+                lbg[row] = ubg[row] = -float(delta)
+        return _Setting(st.lbx, st.ubx, lbg, ubg, st.p, st.binding, st.free, st.infeasible)
 
     def _variant_for(self, active: frozenset) -> "NLP | None":
         """The programme with enough slots for ``active``, when this one has too few (else None)."""

@@ -7,7 +7,10 @@
 No grasp is reported that did not pass :class:`~cxopt.sets.verify.Verifier` (joint limits,
 self-collision, obstacles, penetration ≤ tolerance, contacts on contact links, singularity,
 exact Q > 0 and ≥ Q_min), whose NLP-active contacts are not within the contact tolerance of the
-surface, or that repeats a grasp already returned. :class:`Pipeline` solves one start at a time
+surface, or that repeats a grasp already returned. A solution whose only fault is an active
+contact off the exact surface by more than the tolerance (sphere sets approximate box-like links
+to 2 mm) is solved once more from itself with each such contact's distance row held at
+−(exact − smooth) (:meth:`cxopt.nlp.solve.NLP.solve` ``offsets``), then verified again. :class:`Pipeline` solves one start at a time
 (what ``cxopt batch`` distributes); :func:`run` loops over the starts and removes duplicates.
 """
 
@@ -28,6 +31,11 @@ from ..sets import as_contacts
 from ..sets.verify import Verifier
 from .loads import grasp_loads
 from .warmstart import WarmStart, WarmStarter, WarmStartSettings
+
+
+CONTACT_GAP = "active contact"   # the reason an active contact is off the exact surface starts so
+# the refinement starts at the converged point: a small barrier keeps Ipopt from leaving it
+REFINE_OPTIONS = {"mu_init": 1e-5}
 
 
 @dataclass
@@ -111,23 +119,42 @@ class Pipeline:
     def space(self) -> CXSpace:
         return CXSpace(self.instance)
 
-    def attempt(self, i: int) -> Attempt:
-        """Solve start ``i`` (0 ≤ i < len(starts)) and verify the result on exact geometry."""
-        inst, w = self.instance, self.starts[i]
-        res = self.nlp.solve(self.space.point(w.x), contacts=w.contacts)
-        t0 = time.perf_counter()
+    def _check(self, res):
+        """(configuration, verification, reasons, exact distance [m] per active contact)."""
+        inst = self.instance
         cfg = Configuration(inst, res.q, res.poses)
         reasons = [] if res.success else [f"Ipopt: {res.status}"]
         ver = self.verifier.verify(cfg)
         reasons += ver.reasons
         names = [p.name for p in inst.payloads]
+        exact = {}
         for c in res.contacts:
             d = self.verifier.finder.link_distance(cfg, c.link, names.index(c.payload)).distance
+            exact[(c.link, c.payload)] = d
             if abs(d) > inst.thresholds.contact_tolerance:
-                reasons.append(f"active contact {c.link} is {d * 1e3:.2f} mm from {c.payload} (exact geometry)")
+                reasons.append(f"{CONTACT_GAP} {c.link} is {d * 1e3:.2f} mm from {c.payload} (exact geometry)")
+        return cfg, ver, reasons, exact
+
+    def attempt(self, i: int) -> Attempt:
+        """Solve start ``i`` (0 ≤ i < len(starts)) and verify the result on exact geometry. A
+        solution whose only fault is an active contact off the exact surface (the sphere sets'
+        error) is solved once more with each such distance row shifted by exact − smooth."""
+        inst, w = self.instance, self.starts[i]
+        res = self.nlp.solve(self.space.point(w.x), contacts=w.contacts)
+        t0 = time.perf_counter()
+        cfg, ver, reasons, exact = self._check(res)
+        solve_time, iterations, refined = res.wall_time, res.iterations, None
+        if reasons and all(r.startswith(CONTACT_GAP) for r in reasons):
+            offsets = {(c.link, c.payload): exact[(c.link, c.payload)] - c.distance for c in res.contacts}
+            again = self.nlp.solve(res, REFINE_OPTIONS, contacts=w.contacts, offsets=offsets)
+            solve_time, iterations = solve_time + again.wall_time, iterations + again.iterations
+            refined = {k[0]: round(v * 1e3, 4) for k, v in offsets.items()}
+            res = again
+            cfg, ver, reasons, exact = self._check(res)
         solver = {"method": "nlp", "formulation": self.nlp.formulation.name, "status": res.status,
-                  "success": bool(res.success), "iterations": int(res.iterations), "time": float(res.wall_time),
+                  "success": bool(res.success), "iterations": int(iterations), "time": float(solve_time),
                   "seed": self.seed, "start": i, "objective": float(res.objective),
+                  **({"refined_offsets_mm": refined} if refined is not None else {}),
                   "residuals": {k: float(v) for k, v in res.residuals.items()},
                   "active_contacts": [c.link for c in res.contacts],
                   "coordinates": self.space.names,
@@ -138,7 +165,7 @@ class Pipeline:
                            {"measure": inst.quality_measure, "value": float(ver.quality)}, verification, solver)
         if not reasons:
             grasp.loads = grasp_loads(inst, cfg, ver.contacts)
-        return Attempt(i, res.status, bool(res.success), int(res.iterations), float(res.wall_time), not reasons,
+        return Attempt(i, res.status, bool(res.success), int(iterations), float(solve_time), not reasons,
                        reasons, float(ver.quality), float(w.score), grasp, time.perf_counter() - t0, cfg)
 
 
