@@ -212,6 +212,8 @@ def test_offsets_shift_active_contact_rows_only(paper_nlp):
     assert d["thumb_proximal"] == pytest.approx(5e-4, abs=1e-7)      # held at −δ
     assert abs(d["index_distal"]) < 1e-7                              # not offset
     assert "middle_distal" not in d                                   # not active: ignored
+    with pytest.raises(InputError, match="no payload 'cube'"):
+        paper_nlp.solve(START, offsets={("thumb_proximal", "cube"): 1e-3})
 
 
 def test_smooth_sets_agree_with_nlp_rows(paper_nlp, paper):

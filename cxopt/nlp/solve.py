@@ -331,6 +331,8 @@ class NLP:
         lbg, ubg = st.lbg.copy(), st.ubg.copy()
         names = [p.name for p in self.instance.payloads]
         for (link, payload), delta in offsets.items():
+            if payload not in names:
+                raise InputError(None, "offsets", f"no payload {payload!r}; payloads: {', '.join(names)}")
             where = self.problem.payload_rows.get((link, names.index(payload)))
             if where is None or where[0] not in self.layout.blocks:
                 continue
