@@ -43,16 +43,7 @@ def close_spheres(ca_: np.ndarray, ra: np.ndarray, cb: np.ndarray, rb: np.ndarra
     """Indices of the spheres of link a whose gap to some sphere of link b,
     |c_a,i − c_b,j| − r_i − r_j, falls below ``threshold`` [m] in some sample;
     ``ca_`` shape=(n, ka, 3), ``cb`` shape=(n, kb, 3) (from :func:`world_centres`)."""
-    best = np.full(ca_.shape[1], np.inf)
-    step = max(1, int(4_000_000 // max(ca_.shape[1] * cb.shape[1], 1)))
-    a2 = np.einsum("nia,nia->ni", ca_, ca_)
-    b2 = np.einsum("nja,nja->nj", cb, cb)
-    for s in range(0, len(ca_), step):
-        sl = slice(s, s + step)
-        d2 = a2[sl, :, None] + b2[sl, None, :] - 2.0 * np.einsum("nia,nja->nij", ca_[sl], cb[sl])
-        gap = np.sqrt(np.maximum(d2, 0.0)) - ra[None, :, None] - rb[None, None, :]
-        best = np.minimum(best, gap.min(axis=(0, 2)))
-    return np.flatnonzero(best < threshold)
+    return np.array(sorted({i for i, _ in close_pairs(ca_, ra, cb, rb, threshold)}), dtype=int)
 
 
 def close_pairs(ca_: np.ndarray, ra: np.ndarray, cb: np.ndarray, rb: np.ndarray,
