@@ -311,3 +311,41 @@ def test_ball_against_exact_link_shapes_matches_coal():
             assert abs(d[0, i] - exact) < 1.2e-3, (lk, d[0, i], exact)
             assert abs(np.linalg.norm(P[:, i] - ball.position) - ball.shape.radius) < 1e-9
             assert abs(np.linalg.norm(N[:, i]) - 1.0) < 1e-9
+
+
+def test_box_contact_normal_and_point_agree_with_exact_geometry():
+    """Sphere-set links against a box: the NLP's normal (the box's at the spheres' weighted
+    centre) is within 12° of the exact nearest-point normal, and its contact point lies as far
+    from the box as the link does (within the sphere sets' 2 mm), near contact (|d| < 4 mm)."""
+    from cxopt.cxspace import CXSpace
+    from cxopt.geometry.pose import quat_to_matrix
+    from cxopt.pipeline.warmstart import WarmStarter
+    from cxopt.sets import ContactFinder
+
+    inst = load_instance("utah_mit_box")
+    sym = SymbolicPoint(inst)
+    links = [lk for lk in inst.hand.contact_links if lk in sym.spheres]
+    cons = [sym.link_contact(lk, 0) for lk in links]
+    fun = ca.Function("geo", [sym.x], [ca.horzcat(*[c.point for c in cons]), ca.horzcat(*[c.normal for c in cons])])
+    finder = ContactFinder(inst)
+    space = CXSpace(inst)
+    box = inst.payloads[0]
+    assert [v.owner for v in sym.variables if v.kind != "joint"] == [box.name] * 7
+    checked = 0
+    for w in WarmStarter(inst).starts(4, 0):
+        q, poses = space.split(w.x)
+        cfg = Configuration(inst, q, poses)
+        x = np.array([q[v.index] if v.kind == "joint"
+                      else np.asarray(poses[0][0] if v.kind == "position" else poses[0][1], float)[v.index]
+                      for v in sym.variables])
+        P, N = (np.array(v) for v in fun(x))
+        for i, lk in enumerate(links):
+            exact = finder.link_distance(cfg, lk, 0)
+            if abs(exact.distance) >= 4e-3:
+                continue
+            checked += 1
+            assert np.degrees(np.arccos(np.clip(N[:, i] @ exact.normal, -1.0, 1.0))) < 12.0, lk
+            t, quat = poses[0]
+            local = quat_to_matrix(np.asarray(quat) / np.linalg.norm(quat)).T @ (P[:, i] - np.asarray(t))
+            assert abs(float(box.shape.sd(local[None, :])[0]) - exact.distance) < 2e-3, lk
+    assert checked >= 4

@@ -45,8 +45,10 @@ class LinkContact:
     """Smooth contact geometry of one link against one payload (all SX).
 
     distance: soft minimum over the link's spheres of sd_payload(centre) − radius [m];
-    point: the soft-min-weighted nearest point of the spheres, centre − r·n, shape=(3, 1) [m];
-    normal: the payload's outward unit normal there (normalised weighted sd gradient), (3, 1).
+    normal: the payload's outward unit normal at the soft-min-weighted centre c̄ = Σ w_k c_k
+    (normalised sd gradient there), shape=(3, 1);
+    point: c̄ − r̄·n with r̄ = Σ w_k r_k, the spheres' weighted nearest point, shape=(3, 1) [m].
+    (A ball against a link's exact shape: see :meth:`SymbolicPoint.link_contact`.)
     """
 
     link: str
@@ -238,8 +240,10 @@ class SymbolicPoint:
     # ------------------------------------------------------------------ contacts
     def link_contact(self, link: str, j: int) -> LinkContact:
         """Smooth contact geometry of ``link``'s spheres against payload ``j`` (cached): d the
-        soft minimum of sd(centre_k) − r_k, point and normal the soft-min-weighted nearest
-        points and outward normals (C^∞; exact sphere–sphere distances for a ball)."""
+        soft minimum of sd(centre_k) − r_k with weights w_k, the normal the payload's at the
+        weighted centre, the point the weighted spheres' nearest point (:class:`LinkContact`;
+        C^∞). A ball against a link with an exact C^∞ shape: sd_link(ball centre) − R, no
+        sphere-set error."""
         key = (link, j)
         shape = self.instance.payloads[j].shape
         if key not in self._contacts and getattr(shape, "kind", "") == "sphere" and self.has_shape(link):
@@ -252,13 +256,14 @@ class SymbolicPoint:
         if key not in self._contacts:
             C = self.centres(link)
             r = ca.DM(self.radii(link)).T
-            sd, grad = self.payload_sd(j, C)
+            sd, _ = self.payload_sd(j, C)
             dist, w = softmin((sd - r).T, self.tau)
-            norms = ca.sqrt(ca.sum1(grad * grad) + 1e-18)
-            unit = grad / ca.repmat(norms, 3, 1)
-            points = C - unit * ca.repmat(r, 3, 1)
-            g = ca.mtimes(unit, w)
-            self._contacts[key] = LinkContact(link, j, dist, ca.mtimes(points, w), g / safe_norm(g))
+            # point and normal from one payload gradient, at the weighted centre: the surrogate
+            # rows then differentiate one sd evaluation per link, not one per sphere
+            c_bar = ca.mtimes(C, w)
+            _, g_c = self.payload_sd(j, c_bar)
+            n = g_c[:, 0] / safe_norm(g_c[:, 0])
+            self._contacts[key] = LinkContact(link, j, dist, c_bar - ca.mtimes(r, w) * n, n)
         return self._contacts[key]
 
     def payload_distance(self, link: str, j: int):
