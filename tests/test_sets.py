@@ -288,3 +288,8 @@ def test_quality_set_and_verification(paper):
     assert ver.quality == pytest.approx(q)
     assert ver.max_penetration > paper.thresholds.penetration_tolerance       # a grid-like point penetrates
     assert not ver.passed and any("penetration" in r for r in ver.reasons)
+    assert len(ver.kinds) == len(ver.reasons) and "penetration" in ver.kinds
+    assert ver.penetrating and all(-d.distance > paper.thresholds.penetration_tolerance for d in ver.penetrating)
+    assert max(-d.distance for d in ver.penetrating) == pytest.approx(ver.max_penetration)
+    alone = Verifier(paper).verify(one)
+    assert "quality" in alone.kinds and alone.reasons[alone.kinds.index("quality")].startswith("no force closure")

@@ -7,9 +7,10 @@
 No grasp is reported that did not pass :class:`~cxopt.sets.verify.Verifier` (joint limits,
 self-collision, obstacles, penetration ≤ tolerance, contacts on contact links, singularity,
 exact Q > 0 and ≥ Q_min), whose NLP-active contacts are not within the contact tolerance of the
-surface, or that repeats a grasp already returned. A solution whose only fault is an active
-contact off the exact surface by more than the tolerance (sphere sets approximate box-like links
-to 2 mm) is solved once more from itself with each such contact's distance row held at
+surface, or that repeats a grasp already returned. A converged solution whose faults all come from active
+contacts off the exact surface by more than the tolerance (sphere sets approximate box-like
+links to 2 mm; then exact Q also misses the contact, and a contact too deep penetrates) is
+solved once more from itself with each such contact's distance row held at
 −(exact − smooth) (:meth:`cxopt.nlp.solve.NLP.solve` ``offsets``), then verified again. :class:`Pipeline` solves one start at a time
 (what ``cxopt batch`` distributes); :func:`run` loops over the starts and removes duplicates.
 """
@@ -135,16 +136,29 @@ class Pipeline:
                 reasons.append(f"{CONTACT_GAP} {c.link} is {d * 1e3:.2f} mm from {c.payload} (exact geometry)")
         return cfg, ver, reasons, exact
 
+    def _refinable(self, res, ver, exact: dict) -> bool:
+        """Ipopt converged (or ran out of iterations) and every fault follows from active
+        contacts off the exact surface: at least one such contact, and the verifier's other
+        faults are at most the quality (the exact measure does not see a contact beyond the
+        tolerance) and the penetration of those same contacts. The refined solve is verified
+        like any other (its own Ipopt status included)."""
+        tol = self.instance.thresholds.contact_tolerance
+        gaps = {link for (link, _), d in exact.items() if abs(d) > tol}
+        converged = bool(res.success) or res.status == "Maximum_Iterations_Exceeded"
+        return (converged and bool(gaps) and all(k in ("quality", "penetration") for k in ver.kinds)
+                and {d.link for d in ver.penetrating} <= gaps)
+
     def attempt(self, i: int) -> Attempt:
         """Solve start ``i`` (0 ≤ i < len(starts)) and verify the result on exact geometry. A
-        solution whose only fault is an active contact off the exact surface (the sphere sets'
-        error) is solved once more with each such distance row shifted by exact − smooth."""
+        solution whose faults all follow from active contacts off the exact surface (the
+        sphere sets' error; :meth:`_refinable`) is solved once more with each such distance row
+        shifted by exact − smooth, and verified again."""
         inst, w = self.instance, self.starts[i]
         res = self.nlp.solve(self.space.point(w.x), contacts=w.contacts)
         t0 = time.perf_counter()
         cfg, ver, reasons, exact = self._check(res)
         solve_time, iterations, refined = res.wall_time, res.iterations, None
-        if reasons and all(r.startswith(CONTACT_GAP) for r in reasons):
+        if self._refinable(res, ver, exact):
             offsets = {(c.link, c.payload): exact[(c.link, c.payload)] - c.distance for c in res.contacts}
             again = self.nlp.solve(res, REFINE_OPTIONS, contacts=w.contacts, offsets=offsets)
             solve_time, iterations = solve_time + again.wall_time, iterations + again.iterations

@@ -24,16 +24,23 @@ from .singularity import NearSingularity
 @dataclass
 class Verification:
     """Outcome of :func:`verify`: ``passed``, the largest penetration [m] (≥ 0), Q, the contacts
-    (signed distance ≤ contact tolerance) and the reasons for failing."""
+    (signed distance ≤ contact tolerance) and the reasons for failing; ``kinds`` names each
+    reason's check (one of :data:`KINDS`), ``penetrating`` the links deeper than the
+    penetration tolerance."""
 
     passed: bool
     max_penetration: float
     quality: float
     contacts: list[LinkDistance]
     reasons: list[str] = field(default_factory=list)
+    kinds: list[str] = field(default_factory=list)
+    penetrating: list[LinkDistance] = field(default_factory=list)
 
     def to_dict(self) -> dict:
         return {"passed": self.passed, "max_penetration": self.max_penetration, "reasons": list(self.reasons)}
+
+
+KINDS = ("joint_limits", "self_collision", "collision", "singularity", "penetration", "contact_link", "quality")
 
 
 class Verifier:
@@ -50,39 +57,46 @@ class Verifier:
         inst = self.instance
         th = inst.thresholds
         reasons: list[str] = []
+        kinds: list[str] = []
+
+        def fail(kind: str, reason: str) -> None:
+            kinds.append(kind)
+            reasons.append(reason)
+
         dists = self.finder.distances(cfg)
         found = [d for d in dists if d.distance <= th.contact_tolerance]
         pen = max([0.0] + [-d.distance for d in dists])
         for s in self.sets:
             if isinstance(s, JointLimits) and not s.contains(cfg):
-                reasons.append(f"joints outside limits: {', '.join(s.violations(cfg))}")
+                fail("joint_limits", f"joints outside limits: {', '.join(s.violations(cfg))}")
             elif isinstance(s, (FingerSelfCollision, FingerPairCollision)) and s.contains(cfg):
                 pairs = ", ".join(f"{a}/{b}" for a, b in s.colliding_links(cfg))
-                reasons.append(f"self-collision {s.name}: {pairs}")
+                fail("self_collision", f"self-collision {s.name}: {pairs}")
             elif isinstance(s, (ObstacleCollision, PayloadPayloadCollision)) and s.contains(cfg):
-                reasons.append(f"collision {s.name}")
+                fail("collision", f"collision {s.name}")
             elif isinstance(s, NearSingularity):
                 mine = [d for d in found if d.link in s.finger.links]
                 if mine:
                     best = min(mine, key=lambda d: d.distance)
                     d_s = s.measure(cfg, best.link, best.hand_point)
                     if d_s <= s.d_min:
-                        reasons.append(f"{s.name}: d_s = {d_s:.3g} <= {s.d_min:g}")
+                        fail("singularity", f"{s.name}: d_s = {d_s:.3g} <= {s.d_min:g}")
         if pen > th.penetration_tolerance:
             worst = min(dists, key=lambda d: d.distance)
-            reasons.append(f"penetration {pen * 1e3:.2f} mm > {th.penetration_tolerance * 1e3:g} mm "
-                           f"({worst.link} in {inst.payloads[worst.payload].name})")
+            fail("penetration", f"penetration {pen * 1e3:.2f} mm > {th.penetration_tolerance * 1e3:g} mm "
+                                f"({worst.link} in {inst.payloads[worst.payload].name})")
         allowed = set(inst.hand.contact_links)
         bad = sorted({d.link for d in found} - allowed)
         if bad:
-            reasons.append(f"contact on links not allowed to touch: {', '.join(bad)}")
+            fail("contact_link", f"contact on links not allowed to touch: {', '.join(bad)}")
         centers = [np.asarray(cfg.payload_placement(j).translation) for j in range(len(inst.payloads))]
         q = self.quality.of_contacts(found, centers)
         if not q > 0.0:
-            reasons.append(f"no force closure ({inst.quality_measure} = 0)")
+            fail("quality", f"no force closure ({inst.quality_measure} = 0)")
         elif q < self.quality.q_min:
-            reasons.append(f"{inst.quality_measure} = {q:.4g} < Q_min {self.quality.q_min:g}")
-        return Verification(not reasons, float(pen), float(q), found, reasons)
+            fail("quality", f"{inst.quality_measure} = {q:.4g} < Q_min {self.quality.q_min:g}")
+        deep = [d for d in dists if -d.distance > th.penetration_tolerance]
+        return Verification(not reasons, float(pen), float(q), found, reasons, kinds, deep)
 
 
 def verify(instance, cfg) -> Verification:
