@@ -111,20 +111,23 @@ def test_cli_solve_bad_input(argv, capsys):
 
 
 def test_refinement_only_for_faults_of_off_surface_contacts(paper):
-    """The exact-distance refinement runs when Ipopt converged and every verifier fault follows
-    from active contacts beyond the contact tolerance (their quality and penetration), never
-    for another fault or a contact within the tolerance."""
+    """The exact-distance refinement runs when Ipopt converged (or hit its iteration limit) and
+    every verifier fault follows from active contacts beyond the contact tolerance (their
+    quality and penetration), never for another fault, another Ipopt failure or a contact
+    within the tolerance."""
     from types import SimpleNamespace as NS
 
     from cxopt.pipeline.run import Pipeline
 
     pipe = Pipeline(paper, "optimal", 1, 0)
-    ok = NS(success=True)
+    ok = NS(success=True, status="Solve_Succeeded")
     far = {("index_distal", "ball"): 1.3e-3}
     deep = NS(link="index_distal")
     assert pipe._refinable(ok, NS(kinds=[], penetrating=[]), far)
     assert pipe._refinable(ok, NS(kinds=["quality", "penetration"], penetrating=[deep]), far)
-    assert not pipe._refinable(NS(success=False), NS(kinds=[], penetrating=[]), far)
+    assert pipe._refinable(NS(success=False, status="Maximum_Iterations_Exceeded"), NS(kinds=[], penetrating=[]), far)
+    assert not pipe._refinable(NS(success=False, status="Infeasible_Problem_Detected"), NS(kinds=[], penetrating=[]),
+                               far)
     assert not pipe._refinable(ok, NS(kinds=["quality"], penetrating=[]), {("index_distal", "ball"): 0.5e-3})
     assert not pipe._refinable(ok, NS(kinds=["self_collision"], penetrating=[]), far)
     assert not pipe._refinable(ok, NS(kinds=["penetration"], penetrating=[NS(link="thumb_distal")]), far)
