@@ -122,7 +122,7 @@ def test_refinement_only_for_faults_of_off_surface_contacts(paper):
     pipe = Pipeline(paper, "optimal", 1, 0)
     ok = NS(success=True, status="Solve_Succeeded")
     far = {("index_distal", "ball"): 1.3e-3}
-    deep = NS(link="index_distal")
+    deep = NS(link="index_distal", payload=0)
     assert pipe._refinable(ok, NS(kinds=[], penetrating=[]), far)
     assert pipe._refinable(ok, NS(kinds=["quality", "penetration"], penetrating=[deep]), far)
     assert pipe._refinable(NS(success=False, status="Maximum_Iterations_Exceeded"), NS(kinds=[], penetrating=[]), far)
@@ -130,4 +130,4 @@ def test_refinement_only_for_faults_of_off_surface_contacts(paper):
                                far)
     assert not pipe._refinable(ok, NS(kinds=["quality"], penetrating=[]), {("index_distal", "ball"): 0.5e-3})
     assert not pipe._refinable(ok, NS(kinds=["self_collision"], penetrating=[]), far)
-    assert not pipe._refinable(ok, NS(kinds=["penetration"], penetrating=[NS(link="thumb_distal")]), far)
+    assert not pipe._refinable(ok, NS(kinds=["penetration"], penetrating=[NS(link="thumb_distal", payload=0)]), far)

@@ -7,11 +7,12 @@
 No grasp is reported that did not pass :class:`~cxopt.sets.verify.Verifier` (joint limits,
 self-collision, obstacles, penetration ≤ tolerance, contacts on contact links, singularity,
 exact Q > 0 and ≥ Q_min), whose NLP-active contacts are not within the contact tolerance of the
-surface, or that repeats a grasp already returned. A converged solution whose faults all come from active
-contacts off the exact surface by more than the tolerance (sphere sets approximate box-like
-links to 2 mm; then exact Q also misses the contact, and a contact too deep penetrates) is
-solved once more from itself with each such contact's distance row held at
-−(exact − smooth) (:meth:`cxopt.nlp.solve.NLP.solve` ``offsets``), then verified again. :class:`Pipeline` solves one start at a time
+surface, or that repeats a grasp already returned. A solution (converged, or at Ipopt's
+iteration limit) whose faults all come from active contacts off the exact surface by more than
+the tolerance (sphere sets approximate box-like links to 2 mm; exact Q then misses such a
+contact, and one too deep penetrates) is solved once more from itself with each such contact's
+distance row held at −(exact − smooth) (:meth:`cxopt.nlp.solve.NLP.solve` ``offsets``), then
+verified again. :class:`Pipeline` solves one start at a time
 (what ``cxopt batch`` distributes); :func:`run` loops over the starts and removes duplicates.
 """
 
@@ -142,11 +143,12 @@ class Pipeline:
         faults are at most the quality (the exact measure does not see a contact beyond the
         tolerance) and the penetration of those same contacts. The refined solve is verified
         like any other (its own Ipopt status included)."""
-        tol = self.instance.thresholds.contact_tolerance
-        gaps = {link for (link, _), d in exact.items() if abs(d) > tol}
+        inst = self.instance
+        gaps = {key for key, d in exact.items() if abs(d) > inst.thresholds.contact_tolerance}
+        deep = {(d.link, inst.payloads[d.payload].name) for d in ver.penetrating}
         converged = bool(res.success) or res.status == "Maximum_Iterations_Exceeded"
         return (converged and bool(gaps) and all(k in ("quality", "penetration") for k in ver.kinds)
-                and {d.link for d in ver.penetrating} <= gaps)
+                and deep <= gaps)
 
     def attempt(self, i: int) -> Attempt:
         """Solve start ``i`` (0 ≤ i < len(starts)) and verify the result on exact geometry. A
