@@ -173,6 +173,10 @@ def test_rich_derivatives_match_finite_differences(rich, form):
     if form == "adequate":
         assert "singular" in names and "quality" in names
     _check_derivatives(nlp, [("thumb_distal", 0), ("index_distal", 0), ("index_medial", 1)], seed=3)
+    # obstacle rows keep each link's sphere-set error from the obstacle: the exact link clears it
+    table = nlp.block("obstacle[thumb|table]")
+    errors = nlp.problem.sym.sphere_errors
+    assert list(table.lb) == [errors[lk] for lk in table.labels] and min(table.lb) > 0
 
 
 def test_solve_paper_contacts_on_thumb_and_index(paper_nlp, paper):

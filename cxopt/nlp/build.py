@@ -143,8 +143,9 @@ def assemble(instance, form: Formulation, slots: int | None = None) -> Problem:
                     relaxed.append((c.block, c.label, c.lb))
         elif isinstance(s, ObstacleCollision) and form.obstacles != "off":
             k = list(instance.obstacles).index(s.obstacle)
-            add(s.name, R.obstacle_rows(sym, hand_parts(hand)[s.part], k), 0.0, INF, form.obstacles,
-                curvature=sm.clearance_curvature)
+            rows = R.obstacle_rows(sym, hand_parts(hand)[s.part], k)
+            # the sphere sets' error as margin: the exact links then clear the obstacle
+            add(s.name, rows, np.array(rows.extra), INF, form.obstacles, curvature=sm.clearance_curvature)
         elif isinstance(s, PayloadPayloadCollision) and form.obstacles != "off":
             # payloads keep apart by more than the contact band (their contact carries no force here)
             add(s.name, R.payload_pair_rows(sym, s.a, s.b), 1.1 * th.contact_tolerance, INF, form.obstacles,

@@ -84,8 +84,9 @@ def self_rows(sym, link_pairs: list[tuple[str, str]]) -> Rows:
 
 
 def obstacle_rows(sym, links: list[str], k: int) -> Rows:
-    """Ψ_obst: soft-min signed distance [m] of each link's spheres to obstacle ``k``."""
-    exprs, labels = [], []
+    """Ψ_obst: soft-min signed distance [m] of each link's spheres to obstacle ``k``; ``extra``:
+    the link's sphere-set error bound, added to the bound by the builder."""
+    exprs, labels, extra = [], [], []
     for lk in links:
         if lk not in sym.spheres:
             continue
@@ -93,7 +94,8 @@ def obstacle_rows(sym, links: list[str], k: int) -> Rows:
         r = ca.DM(sym.radii(lk)).T
         exprs.append(softmin((sd - r).T, sym.tau)[0])
         labels.append(lk)
-    return Rows.of(exprs, labels)
+        extra.append(sym.sphere_errors[lk])
+    return Rows.of(exprs, labels, extra)
 
 
 def payload_pair_rows(sym, a: int, b: int) -> Rows:
