@@ -39,9 +39,7 @@ class Configuration:
 
     def payload_placement(self, index: int) -> pin.SE3:
         """Placement of payload ``index`` in the hand root frame."""
-        t, quat = self.poses[index]
-        w, x, y, z = quat
-        return pin.SE3(pin.Quaternion(w, x, y, z).normalized().toRotationMatrix(), t)
+        return placement(*self.poses[index])
 
     @cached_property
     def joints_by_name(self) -> dict[str, float]:
@@ -51,3 +49,9 @@ class Configuration:
     def within_limits(self, tol: float = 1e-9) -> bool:
         hand = self.instance.hand
         return bool(np.all(self.q >= hand.lower - tol) and np.all(self.q <= hand.upper + tol))
+
+
+def placement(t, quat) -> pin.SE3:
+    """``pin.SE3`` of position ``t`` [m] and quaternion ``quat`` [w, x, y, z] (normalised)."""
+    w, x, y, z = quat
+    return pin.SE3(pin.Quaternion(w, x, y, z).normalized().toRotationMatrix(), np.asarray(t, dtype=float))

@@ -109,8 +109,7 @@ class CXSpace:
         for p in self.instance.payloads:
             quat = p.quaternion
             if p.free_rotation:
-                r = Rotation.from_rotvec(rotvec[p.name]) * Rotation.from_quat(quat, scalar_first=True)
-                quat = r.as_quat(scalar_first=True)
+                quat = quaternion_product(rotvec_quaternion(rotvec[p.name]), np.asarray(quat, dtype=float))
             poses.append((pos[p.name], np.asarray(quat, dtype=float)))
         return q, poses
 
@@ -136,3 +135,22 @@ class CXSpace:
         """The CX point of coordinates x, shape=(dim,)."""
         q, poses = self.split(x)
         return Configuration(self.instance, q, poses)
+
+
+def rotvec_quaternion(v: np.ndarray) -> np.ndarray:
+    """Unit quaternion [w, x, y, z] of the rotation vector ``v`` [rad], shape=(3,)."""
+    th = float(np.sqrt(v @ v))
+    if th < 1e-8:   # series of cos(θ/2), sin(θ/2)/θ: exact to round-off there
+        return np.array([1.0 - th * th / 8.0, *(0.5 - th * th / 48.0) * v])
+    return np.array([np.cos(th / 2), *(np.sin(th / 2) / th) * v])
+
+
+def quaternion_product(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product a ⊗ b of quaternions [w, x, y, z] (rotation b, then a), normalised."""
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    q = np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+                  w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                  w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+                  w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
+    return q / np.sqrt(q @ q)

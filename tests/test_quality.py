@@ -21,7 +21,10 @@ from cxopt.quality import (
     primitive_wrenches,
     q1,
     q1_batch,
+    q1_of_wrenches,
+    q1_upper_bound,
     tangent_basis,
+    unit_directions,
 )
 
 # --------------------------------------------------------------------------------------------
@@ -344,3 +347,35 @@ def test_bad_inputs_raise_input_error():
         q1(np.ones((1, 3)), np.ones((1, 3)), 0.5, np.zeros(2))
     with pytest.raises(InputError):
         q1(np.full((1, 3), np.nan), np.ones((1, 3)), 0.5, c)
+
+
+# --------------------------------------------------------------------------------------------
+# the support-value upper bound (the warm start's pruning)
+# --------------------------------------------------------------------------------------------
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=seeds, n_contacts=st.integers(1, 5), mu=st.floats(0.1, 1.5), forces_only=st.booleans(),
+       noise=st.floats(0.0, 2.0))
+def test_upper_bound_is_above_q1_and_zero_means_zero(seed, n_contacts, mu, forces_only, noise):
+    rng = np.random.default_rng(seed)
+    p, n, c = random_grasp(rng, n_contacts, noise=noise)
+    W = primitive_wrenches(p, n, mu, c, forces_only=forces_only)
+    exact = q1_of_wrenches(W)
+    bound = q1_upper_bound(W, unit_directions(W.shape[1]))
+    assert bound >= exact
+    if bound == 0.0:
+        assert exact == 0.0
+
+
+def test_upper_bound_tight_with_the_facet_normal():
+    rng = np.random.default_rng(4)
+    p, n, c = random_grasp(rng, 4, noise=0.1)
+    W = primitive_wrenches(p, n, 0.8, c)
+    hull = ConvexHull(W)
+    k = int(np.argmin(-hull.equations[:, -1]))
+    u = hull.equations[k, :-1]          # the closest facet's outward normal: the support is Q1
+    exact = q1_of_wrenches(W)
+    assert exact > 0
+    assert q1_upper_bound(W, u[None, :]) == pytest.approx(exact, rel=1e-7)
+    assert q1_upper_bound(np.zeros((0, 6)), unit_directions(6)) == 0.0

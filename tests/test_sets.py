@@ -87,6 +87,36 @@ def test_contacts_are_on_the_sphere_with_radial_normals(paper):
         assert d.distance == pytest.approx(direct, abs=1e-6)
 
 
+def test_grouped_distances_equal_single_link_queries(paper):
+    """One coal call for all links gives each link's own query; ``upto`` only drops the far ones."""
+    finder = ContactFinder(paper)
+    lone = ContactFinder(paper)
+    cfg = _cfg(paper, thumb_proximal=25, thumb_medial=40, index_proximal=35, index_medial=20)
+    every = finder.distances(cfg)
+    assert [d.link for d in every] == finder.links
+    for d in every:
+        e = lone.link_distance(cfg, d.link, d.payload)
+        assert d.distance == pytest.approx(e.distance, abs=1e-12)
+        np.testing.assert_allclose(d.point, e.point, atol=1e-12)
+        np.testing.assert_allclose(d.normal, e.normal, atol=1e-12)
+    cut = sorted(d.distance for d in every)[len(every) // 2]
+    near = finder.distances_at(cfg.data, cfg.payload_placement(0), finder.links, 0, upto=cut)
+    assert [d.link for d in near] == [d.link for d in every if d.distance <= cut]
+
+
+def test_rotation_vector_composition_matches_scipy():
+    from scipy.spatial.transform import Rotation
+
+    from cxopt.cxspace import quaternion_product, rotvec_quaternion
+
+    rng = np.random.default_rng(0)
+    for scale in (0.0, 1e-10, 1e-4, 1.0, 3.0):
+        v, q = rng.normal(size=3) * scale, rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        want = (Rotation.from_rotvec(v) * Rotation.from_quat(q, scalar_first=True)).as_quat(scalar_first=True)
+        np.testing.assert_allclose(quaternion_product(rotvec_quaternion(v), q), want, atol=1e-14)
+
+
 def test_self_collision_sets_agree_with_coal(paper):
     hand = paper.hand
     pair = FingerPairCollision(paper, "thumb", "index")

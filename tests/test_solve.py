@@ -14,6 +14,7 @@ from cxopt.cli import main
 from cxopt.grasp import read_grasps, write_grasps
 from cxopt.instance import load_instance
 from cxopt.pipeline import WarmStarter, run
+from cxopt.pipeline.warmstart import WarmStartSettings
 from cxopt.quality import q1
 
 
@@ -33,6 +34,38 @@ def test_warm_starts_are_reproducible(paper):
     assert len(a) == 5
     assert all(np.array_equal(x.x, y.x) for x, y in zip(a, b))
     assert [s.score for s in a] == sorted((s.score for s in a), reverse=True)
+
+
+@pytest.mark.parametrize("name, settings", [
+    ("paper_utah_mit_sphere", WarmStartSettings()),
+    ("utah_mit_sphere", WarmStartSettings(poses=8, samples_per_finger=128, combinations_per_pose=64))])
+def test_warm_start_ranking_equals_every_hull_computed(name, settings):
+    """The bound-pruned ranking picks what ranking every candidate by its exact Q would."""
+    inst = load_instance(name)
+    ws = WarmStarter(inst, settings)
+    captured = []
+    best = ws._best
+    ws._best = lambda cands, k: captured.append(cands) or best(cands, k)
+    hulls = []
+    exact = ws.quality.of_wrenches
+    ws.quality.of_wrenches = lambda W: hulls.append(1) or exact(W)
+    got = ws.starts(6, seed=1)
+    ws.quality.of_wrenches = exact
+    cands = captured[0]
+    assert len(cands) > 20
+    scores = [ws.quality.of_wrenches(W) for _, _, W in cands]
+    order = sorted(range(len(cands)), key=lambda i: -scores[i])   # stable: ties in sampling order
+    want = []
+    for i in order:
+        if all(np.max(np.abs(cands[i][0] - w)) > 1e-9 for w in want):
+            want.append(cands[i][0])
+        if len(want) == 6:
+            break
+    assert len(got) == len(want)
+    assert all(np.array_equal(g.x, w) for g, w in zip(got, want))
+    assert [g.score for g in got] == pytest.approx(sorted([g.score for g in got], reverse=True))
+    if name == "utah_mit_sphere":
+        assert len(hulls) < 0.8 * len(cands)        # the bound spared convex hulls
 
 
 def test_report_has_every_attempt(report):

@@ -14,8 +14,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 from scipy.stats import qmc
 
+from ..configuration import placement
 from ..cxspace import CXSpace
 from ..sets import ContactFinder, FingerPairCollision, LinkDistance, QualityAtLeast, hand_parts
 from ..sets.parts import PALM
@@ -58,9 +60,11 @@ class WarmStarter:
         self.finder = ContactFinder(instance)
         self.quality = QualityAtLeast(instance, q_min=0.0, finder=self.finder)
         parts = hand_parts(instance.hand)
+        with_geometry = set(self.finder.links)
         self.fingers = [f for f in instance.active_fingers if parts.get(f)]
-        self.finger_links = {f: parts[f] for f in self.fingers}
-        self.palm_links = parts.get(PALM, [])
+        self.finger_links = {f: [lk for lk in parts[f] if lk in with_geometry] for f in self.fingers}
+        self.palm_links = [lk for lk in parts.get(PALM, []) if lk in with_geometry]
+        self._kinematics = instance.hand.model.createData()
         self.contact_links = set(instance.hand.contact_links)
         self.exact_links = {lk for lk in self.contact_links if _round_link(instance.hand, lk)}
         self.pairs = [FingerPairCollision(instance, a, b, 0.0)
@@ -82,10 +86,13 @@ class WarmStarter:
     def _near(self, x: np.ndarray, links: list[str]) -> list[LinkDistance]:
         """Contact links within the band; none if any link penetrates deeper than ``inner`` (inside Ψ_pyld)."""
         s = self.settings
-        dists = self.finder.distances(self.space.point(x), links)
+        q, poses = self.space.split(x)
+        pin.forwardKinematics(self.instance.hand.model, self._kinematics, q)
+        dists = [d for j, pose in enumerate(poses)
+                 for d in self.finder.distances_at(self._kinematics, placement(*pose), links, j, upto=s.outer)]
         if any(d.distance < -s.inner for d in dists):
             return []
-        return [d for d in dists if d.distance <= s.outer and d.link in self.contact_links]
+        return [d for d in dists if d.link in self.contact_links]
 
     def _pick(self, near: list[LinkDistance]) -> LinkDistance:
         """The contact to make active: the closest link among those the NLP models exactly
@@ -110,7 +117,7 @@ class WarmStarter:
                 for u in finger_u[f]:
                     x = x_pose.copy()
                     x[idx] = self._scaled(idx, u)
-                    near = self._near(x, self.finger_links[f])
+                    near = self._near(x, self.finger_links[f]) if self.finger_links[f] else []
                     if near:
                         kept.setdefault(f, []).append((x[idx], self._pick(near)))
             palm = self._near(x_pose, self.palm_links) if self.palm_links else []
@@ -133,9 +140,32 @@ class WarmStarter:
                 found = [self.finder.link_distance(cfg, d.link, d.payload) for d in contacts]
                 centers = [np.asarray(cfg.payload_placement(j).translation)
                            for j in range(len(self.instance.payloads))]
-                out.append(WarmStart(x, tuple(found), self.quality.of_contacts(found, centers)))
-        out.sort(key=lambda w: -w.score)
-        return _distinct(out, k)
+                out.append((x, tuple(found), self.quality.wrenches(found, centers)))
+        return self._best(out, k)
+
+    def _best(self, candidates: list[tuple], k: int) -> list[WarmStart]:
+        """The first ``k`` distinct candidates (x, contacts, wrenches) by exact quality, best
+        first, ties in sampling order — as if every candidate's quality were computed, but the
+        convex hulls are computed in order of a cheap upper bound (support values,
+        :meth:`~cxopt.sets.quality.QualityAtLeast.bound_of_wrenches`) only until no remaining
+        bound can reach the k-th best quality found."""
+        Q = self.quality
+        bounds = np.array([Q.bound_of_wrenches(W) for _, _, W in candidates])
+        score = np.where(bounds > 0.0, np.nan, 0.0)     # bound 0: quality exactly 0
+        order = [i for i in np.argsort(-bounds, kind="stable") if bounds[i] > 0.0]
+        for n, i in enumerate(order):
+            if n >= k and n % 8 == 0:
+                top = self._ranked(candidates, score, k)
+                if len(top) == k and bounds[i] < top[-1].score:
+                    break
+            score[i] = Q.of_wrenches(candidates[i][2])
+        return self._ranked(candidates, score, k)
+
+    @staticmethod
+    def _ranked(candidates, score: np.ndarray, k: int) -> list[WarmStart]:
+        """Distinct starts among the candidates with a known score, best first (stable)."""
+        known = [i for i in np.argsort(-np.nan_to_num(score, nan=-np.inf), kind="stable") if not np.isnan(score[i])]
+        return _distinct([WarmStart(candidates[i][0], candidates[i][1], float(score[i])) for i in known], k)
 
 
 def _round_link(hand, link: str) -> bool:

@@ -16,7 +16,9 @@ from .q1 import (
     q1,
     q1_batch,
     q1_of_wrenches,
+    q1_upper_bound,
     tangent_basis,
+    unit_directions,
 )
 
 __all__ = [
@@ -31,7 +33,9 @@ __all__ = [
     "q1",
     "q1_batch",
     "q1_of_wrenches",
+    "q1_upper_bound",
     "resist_test_wrenches",
     "solve_loads",
     "tangent_basis",
+    "unit_directions",
 ]

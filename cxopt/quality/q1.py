@@ -37,7 +37,9 @@ __all__ = [
     "q1",
     "q1_batch",
     "q1_of_wrenches",
+    "q1_upper_bound",
     "tangent_basis",
+    "unit_directions",
 ]
 
 # A candidate reference vector defines t1 only if its tangential part is at least this fraction of
@@ -236,6 +238,27 @@ def q1_of_wrenches(wrenches) -> float:
     dist = -hull.equations[:, -1]
     q = float(np.min(dist))
     return q if q > 1e-12 * scale else 0.0
+
+
+def unit_directions(d: int, n: int = 256, seed: int = 0) -> np.ndarray:
+    """``2d + n`` unit vectors in R^d, shape=(2d + n, d): ±e_i, then n seeded random ones."""
+    rng = np.random.default_rng(seed)
+    U = rng.standard_normal((n, d))
+    U /= np.linalg.norm(U, axis=1, keepdims=True)
+    return np.vstack([np.eye(d), -np.eye(d), U])
+
+
+def q1_upper_bound(wrenches, directions) -> float:
+    """An upper bound on :func:`q1_of_wrenches` from support values: ``min_u max_i u·w_i``
+    over the unit ``directions`` u, shape=(M, d) (Q1 is this minimum over *every* unit u when
+    the origin is inside the hull), plus a round-off slack of 1e-9·max|w|, clipped at 0.
+    0 means Q1 = 0: some direction leaves every wrench strictly on one side of the origin.
+    ``wrenches`` shape=(K, d); K = 0 gives 0."""
+    W = np.asarray(wrenches, dtype=float)
+    if W.ndim != 2 or W.shape[0] == 0:
+        return 0.0
+    support = np.max(np.asarray(directions, dtype=float) @ W.T, axis=1)
+    return max(float(np.min(support)) + 1e-9 * float(np.max(np.abs(W))), 0.0)
 
 
 def q1(

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..quality.q1 import q1
+from ..quality.q1 import primitive_wrenches, q1_of_wrenches, q1_upper_bound, unit_directions
 from .base import CXSet
 from .contacts import ContactFinder, LinkDistance
 
@@ -28,6 +28,7 @@ class QualityAtLeast(CXSet):
         self.q_min = instance.thresholds.q_min if q_min is None else float(q_min)
         self.tolerance = instance.thresholds.contact_tolerance
         self.finder = finder or ContactFinder(instance)
+        self._directions = None
 
     @property
     def measure(self) -> str:
@@ -36,21 +37,39 @@ class QualityAtLeast(CXSet):
     def depends_on(self, space) -> list[int]:
         return list(range(space.dim))
 
-    def of_contacts(self, found: list[LinkDistance], centers: list[np.ndarray] | None = None) -> float:
-        """Q of given contacts; ``centers`` [m] the payload origins (the nominal ones if None)."""
+    def wrenches(self, found: list[LinkDistance], centers: list[np.ndarray] | None = None) -> list[np.ndarray]:
+        """Primitive wrenches per payload (:func:`~cxopt.quality.q1.primitive_wrenches` of its
+        contacts, shape=(N·m, d); shape=(0, d) without contacts); ``centers`` [m] the payload
+        origins (the nominal ones if None)."""
         inst = self.instance
-        values = []
+        d = 3 if self.measure == "q1_forces" else 6
+        out = []
         for j, p in enumerate(inst.payloads):
-            mine = [d for d in found if d.payload == j]
+            mine = [c for c in found if c.payload == j]
             if not mine:
-                values.append(0.0)
+                out.append(np.zeros((0, d)))
                 continue
             center = p.position if centers is None else centers[j]
             L = inst.torque_scale if inst.torque_scale is not None else p.shape.bounding_radius
-            values.append(q1(np.array([d.point for d in mine]), -np.array([d.normal for d in mine]),
-                             inst.friction, np.asarray(center, float), n_edges=inst.friction_edges,
-                             torque_scale=L, forces_only=self.measure == "q1_forces"))
-        return float(min(values))
+            out.append(primitive_wrenches(np.array([c.point for c in mine]), -np.array([c.normal for c in mine]),
+                                          inst.friction, np.asarray(center, float), n_edges=inst.friction_edges,
+                                          torque_scale=L, forces_only=self.measure == "q1_forces"))
+        return out
+
+    def of_wrenches(self, wrenches: list[np.ndarray]) -> float:
+        """Q of :meth:`wrenches` output: the smallest payload's Q1."""
+        return float(min(q1_of_wrenches(W) for W in wrenches))
+
+    def bound_of_wrenches(self, wrenches: list[np.ndarray]) -> float:
+        """An upper bound on :meth:`of_wrenches` (:func:`~cxopt.quality.q1.q1_upper_bound`, ~10 µs
+        instead of a convex hull); 0 means Q = 0."""
+        if self._directions is None:
+            self._directions = unit_directions(wrenches[0].shape[1])
+        return float(min(q1_upper_bound(W, self._directions) for W in wrenches))
+
+    def of_contacts(self, found: list[LinkDistance], centers: list[np.ndarray] | None = None) -> float:
+        """Q of given contacts; ``centers`` [m] the payload origins (the nominal ones if None)."""
+        return self.of_wrenches(self.wrenches(found, centers))
 
     def value(self, cfg) -> float:
         """Q at ``cfg``."""
