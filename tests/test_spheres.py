@@ -200,3 +200,23 @@ def test_merge_capsules_keeps_distances():
 def test_report_runs():
     text = S.report(hands=["parametric_3x3"], errors=(0.005,))
     assert "| f0_proximal | capsule |" in text and "| palm | box |" in text
+
+
+def test_pruning_finds_the_pairs_a_full_search_finds():
+    """The bounding-sphere sample filter of cxopt.nlp.pruning drops no pair a search over every
+    sample and every sphere pair would keep."""
+    from cxopt.nlp.pruning import close_pairs
+
+    rng = np.random.default_rng(3)
+    n, ka, kb = 400, 7, 5
+    la, lb = rng.normal(size=(ka, 3)) * 0.01, rng.normal(size=(kb, 3)) * 0.01   # link-frame centres
+    ra, rb = rng.uniform(0.002, 0.006, ka), rng.uniform(0.002, 0.006, kb)
+    ca_, cb = np.empty((n, ka, 3)), np.empty((n, kb, 3))
+    for s in range(n):           # both links rigidly moved per sample, sometimes close
+        ca_[s] = la @ pin.rpy.rpyToMatrix(*rng.uniform(-3, 3, 3)).T + rng.normal(size=3) * 0.01
+        cb[s] = lb @ pin.rpy.rpyToMatrix(*rng.uniform(-3, 3, 3)).T + rng.normal(size=3) * 0.01 + [0.06, 0, 0]
+    for threshold in (0.0, 0.005, 0.02):
+        gap = np.linalg.norm(ca_[:, :, None, :] - cb[:, None, :, :], axis=3) - ra[:, None] - rb[None, :]
+        want = sorted(map(tuple, np.argwhere(gap.min(axis=0) < threshold).tolist()))
+        assert sorted(close_pairs(ca_, ra, cb, rb, threshold)) == want
+        assert 0 < len(want) or threshold == 0.0

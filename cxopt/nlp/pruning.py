@@ -38,24 +38,29 @@ def world_centres(instance, spheres: dict, links: list[str], Q: np.ndarray) -> d
     return out
 
 
-def close_spheres(ca_: np.ndarray, ra: np.ndarray, cb: np.ndarray, rb: np.ndarray,
-                  threshold: float) -> np.ndarray:
-    """Indices of the spheres of link a whose gap to some sphere of link b,
-    |c_a,i − c_b,j| − r_i − r_j, falls below ``threshold`` [m] in some sample;
-    ``ca_`` shape=(n, ka, 3), ``cb`` shape=(n, kb, 3) (from :func:`world_centres`)."""
-    return np.array(sorted({i for i, _ in close_pairs(ca_, ra, cb, rb, threshold)}), dtype=int)
-
-
 def close_pairs(ca_: np.ndarray, ra: np.ndarray, cb: np.ndarray, rb: np.ndarray,
                 threshold: float) -> list[tuple[int, int]]:
-    """Sphere pairs (i of a, j of b) whose gap falls below ``threshold`` [m] in some sample."""
-    best = np.full((ca_.shape[1], cb.shape[1]), np.inf)
+    """Sphere pairs (i of a, j of b) whose gap falls below ``threshold`` [m] in some sample.
+
+    Only samples where the links' bounding spheres come that close are searched: elsewhere no
+    pair can (each sphere lies inside its link's bounding sphere)."""
+    (Ca, Ra), (Cb, Rb) = _bounding(ca_, ra), _bounding(cb, rb)
+    near = np.flatnonzero(np.linalg.norm(Ca - Cb, axis=1) - Ra - Rb < threshold)
+    if not len(near):
+        return []
+    best = np.full((ca_.shape[1], cb.shape[1]), np.inf)        # smallest squared centre distance
     step = max(1, int(4_000_000 // max(ca_.shape[1] * cb.shape[1], 1)))
-    a2 = np.einsum("nia,nia->ni", ca_, ca_)
-    b2 = np.einsum("nja,nja->nj", cb, cb)
-    for s in range(0, len(ca_), step):
-        sl = slice(s, s + step)
-        d2 = a2[sl, :, None] + b2[sl, None, :] - 2.0 * np.einsum("nia,nja->nij", ca_[sl], cb[sl])
-        best = np.minimum(best, np.sqrt(np.maximum(d2, 0.0)).min(axis=0))
-    gap = best - ra[:, None] - rb[None, :]
+    for s in range(0, len(near), step):
+        A, B = ca_[near[s:s + step]], cb[near[s:s + step]]
+        d2 = (np.sum(A * A, axis=2)[:, :, None] + np.sum(B * B, axis=2)[:, None, :]
+              - 2.0 * (A @ B.transpose(0, 2, 1)))
+        best = np.minimum(best, d2.min(axis=0))
+    gap = np.sqrt(np.maximum(best, 0.0)) - ra[:, None] - rb[None, :]
     return [tuple(map(int, ij)) for ij in np.argwhere(gap < threshold)]
+
+
+def _bounding(c: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, float]:
+    """A link's bounding sphere per sample: centres shape=(n, 3) (the mean sphere centre) and one
+    radius [m] (the farthest sphere surface from it, 1 µm larger against round-off)."""
+    C = c.mean(axis=1)
+    return C, float(np.max(np.linalg.norm(c[0] - C[0], axis=1) + r)) + 1e-6

@@ -79,6 +79,7 @@ class SymbolicPoint:
         self.prune_threshold = instance.thresholds.self_margin + float(prune_distance)
         self.prune_samples = int(prune_samples)
         self._samples: dict[str, np.ndarray] | None = None
+        self._close: dict[tuple[str, str], list[tuple[int, int]]] = {}
         hand = instance.hand
         self.kin = kinematics or CasadiKinematics(hand.model)
         self.spheres = spheres if spheres is not None else nlp_sphere_sets(hand, sphere_error, sphere_fine)
@@ -147,9 +148,12 @@ class SymbolicPoint:
     def close_sphere_pairs(self, a: str, b: str) -> list[tuple[int, int]]:
         """Sphere pairs (i of ``a``, k of ``b``) that come within the pruning threshold in some
         sampled configuration (:mod:`cxopt.nlp.pruning`)."""
-        self._ensure_samples()
-        return pruning.close_pairs(self._samples[a], self.radii(a), self._samples[b], self.radii(b),
-                                   self.prune_threshold)
+        key = (a, b)
+        if key not in self._close:
+            self._ensure_samples()
+            self._close[key] = pruning.close_pairs(self._samples[a], self.radii(a), self._samples[b],
+                                                   self.radii(b), self.prune_threshold)
+        return self._close[key]
 
     def _ensure_samples(self) -> None:
         if self._samples is None:
@@ -160,9 +164,7 @@ class SymbolicPoint:
     def close_spheres(self, a: str, b: str) -> np.ndarray:
         """Indices of ``a``'s spheres that come within the pruning threshold of ``b``'s spheres
         in some sampled configuration (:mod:`cxopt.nlp.pruning`)."""
-        self._ensure_samples()
-        return pruning.close_spheres(self._samples[a], self.radii(a), self._samples[b], self.radii(b),
-                                     self.prune_threshold)
+        return np.array(sorted({i for i, _ in self.close_sphere_pairs(a, b)}), dtype=int)
 
     # ------------------------------------------------------------------ payload geometry
     def to_local(self, R, t, p_world):

@@ -44,7 +44,8 @@ REFINE_OPTIONS = {"mu_init": 1e-5}
 class Attempt:
     """One start: its index, Ipopt ``status``/``success``, ``iterations``, solve ``time`` [s],
     ``verified`` and the ``reasons`` it failed (empty when verified), exact ``quality``, and the
-    ``grasp`` record (always present: failed attempts carry ``verification.passed = False``)."""
+    ``grasp`` record (always present: failed attempts carry ``verification.passed = False``);
+    ``verify_time`` [s]: the exact checks and contact loads (a refinement solve is in ``time``)."""
 
     index: int
     status: str
@@ -162,7 +163,9 @@ class Pipeline:
         solve_time, iterations, refined = res.wall_time, res.iterations, None
         if self._refinable(res, ver, exact):
             offsets = {(c.link, c.payload): exact[(c.link, c.payload)] - c.distance for c in res.contacts}
+            t1 = time.perf_counter()
             again = self.nlp.solve(res, REFINE_OPTIONS, contacts=w.contacts, offsets=offsets)
+            t0 += time.perf_counter() - t1            # verify_time: checks and loads, not this solve
             solve_time, iterations = solve_time + again.wall_time, iterations + again.iterations
             refined = {k[0]: round(v * 1e3, 4) for k, v in offsets.items()}
             res = again
