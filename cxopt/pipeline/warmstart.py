@@ -6,7 +6,9 @@ joints are sampled alone (scrambled Sobol, seeded) and kept when the finger's cl
 within ``[-inner, outer]`` of the payload surface on exact geometry (near the boundary of
 Ψ_pyld,i); one kept sample per finger is combined into a full CX point, combinations in
 finger–finger collision are dropped, and the rest are ranked by the exact quality of their
-near-contacts (the instance's measure), best first.
+near-contacts (the instance's measure), best first. The ranking computes a convex hull only for
+candidates whose support-value upper bound on Q1 can still reach the k best found (the same
+starts as computing every hull; ~1/3 of them are computed on the Allegro instances).
 """
 
 from __future__ import annotations
