@@ -32,6 +32,17 @@ def test_counting_counts_and_restores():
     assert PayloadCollision.__dict__["contains"] is original
 
 
+def test_counting_sees_the_warm_starts_quality_tests():
+    from cxopt.pipeline import WarmStarter
+
+    inst = load_instance(INSTANCE)
+    ws = WarmStarter(inst)
+    with count_set_tests() as counts:
+        starts = ws.starts(5, seed=0)
+    assert 0 < counts["QualityAtLeast"]                  # exact Q of candidates (bounds not counted)
+    assert len(starts) == 5
+
+
 def test_grid_side_on_the_paper_instance():
     side = grid_side(load_instance(INSTANCE), "10", top=10)
     assert side.status == "ok" and len(side.reported) == 10

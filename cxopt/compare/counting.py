@@ -2,8 +2,9 @@
 
 Inside ``with count_set_tests() as counts:`` every exact test of a CX-space set is counted per
 set class: ``contains`` of every :class:`~cxopt.sets.base.CXSet` subclass (one test),
-``JointLimits.contains_batch`` (one per row), ``QualityAtLeast.of_contacts`` (one Q ≥ Q_min
-test) and ``NearSingularity.measure`` (one d_s > d_s,min test). A test made inside another
+``JointLimits.contains_batch`` (one per row), ``QualityAtLeast.of_wrenches`` (one Q ≥ Q_min
+test: the exact Q of some contacts; the warm start's cheap upper bounds on Q are not counted)
+and ``NearSingularity.measure`` (one d_s > d_s,min test). A test made inside another
 (e.g. ``contains`` calling ``measure``) counts once. The methods are wrapped for the duration of
 the block only, in this process, without changing the sets' modules.
 """
@@ -31,7 +32,7 @@ def _methods() -> list[tuple[type, str]]:
     import cxopt.sets  # noqa: F401  (every set class defined)
 
     found = [(c, "contains") for c in _subclasses(CXSet) if "contains" in c.__dict__]
-    return found + [(JointLimits, "contains_batch"), (QualityAtLeast, "of_contacts"), (NearSingularity, "measure")]
+    return found + [(JointLimits, "contains_batch"), (QualityAtLeast, "of_wrenches"), (NearSingularity, "measure")]
 
 
 @contextmanager
