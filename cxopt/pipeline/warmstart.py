@@ -167,7 +167,8 @@ class WarmStarter:
     def _ranked(candidates, score: np.ndarray, k: int) -> list[WarmStart]:
         """Distinct starts among the candidates with a known score, best first (stable)."""
         known = [i for i in np.argsort(-np.nan_to_num(score, nan=-np.inf), kind="stable") if not np.isnan(score[i])]
-        return _distinct([WarmStart(candidates[i][0], candidates[i][1], float(score[i])) for i in known], k)
+        return [WarmStart(candidates[i][0], candidates[i][1], float(score[i]))
+                for i in _distinct([candidates[i][0] for i in known], known, k)]
 
 
 def _round_link(hand, link: str) -> bool:
@@ -178,11 +179,14 @@ def _round_link(hand, link: str) -> bool:
         kinds.count("Sphere") >= 2 * kinds.count("Cylinder")
 
 
-def _distinct(starts: list[WarmStart], k: int, tol: float = 1e-9) -> list[WarmStart]:
-    picked: list[WarmStart] = []
-    for w in starts:
-        if all(np.max(np.abs(w.x - p.x)) > tol for p in picked):
-            picked.append(w)
+def _distinct(xs: list[np.ndarray], ids: list[int], k: int, tol: float = 1e-9) -> list[int]:
+    """The first ``k`` of ``ids`` whose points ``xs`` differ by more than ``tol`` from every one picked."""
+    picked: list[int] = []
+    seen: list[np.ndarray] = []
+    for x, i in zip(xs, ids):
+        if all(np.max(np.abs(x - y)) > tol for y in seen):
+            picked.append(i)
+            seen.append(x)
         if len(picked) == k:
             break
     return picked
