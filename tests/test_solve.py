@@ -164,3 +164,19 @@ def test_refinement_only_for_faults_of_off_surface_contacts(paper):
     assert not pipe._refinable(ok, NS(kinds=["quality"], penetrating=[]), {("index_distal", "ball"): 0.5e-3})
     assert not pipe._refinable(ok, NS(kinds=["self_collision"], penetrating=[]), far)
     assert not pipe._refinable(ok, NS(kinds=["penetration"], penetrating=[NS(link="thumb_distal", payload=0)]), far)
+
+
+def test_refinement_rounds_are_bounded(paper):
+    """However often the result stays refinable, a start is refined at most REFINE_ROUNDS times
+    and the grasp record says how often."""
+    from cxopt.pipeline.run import REFINE_ROUNDS, Pipeline
+
+    pipe = Pipeline(paper, "optimal", 1, 0)
+    calls = []
+    solve = pipe.nlp.solve
+    pipe.nlp.solve = lambda *a, **k: calls.append(k.get("offsets")) or solve(*a, **k)
+    pipe._refinable = lambda res, ver, exact: bool(res.contacts)
+    a = pipe.attempt(0)
+    assert len(calls) == 1 + REFINE_ROUNDS
+    assert calls[0] is None and all(c is not None for c in calls[1:])
+    assert a.grasp.solver["refinements"] == REFINE_ROUNDS

@@ -38,6 +38,7 @@ from .warmstart import WarmStart, WarmStarter, WarmStartSettings
 CONTACT_GAP = "active contact"   # the reason an active contact is off the exact surface starts so
 # the refinement starts at the converged point: a small barrier keeps Ipopt from leaving it
 REFINE_OPTIONS = {"mu_init": 1e-5}
+REFINE_ROUNDS = 2        # exact-distance refinements per start at most
 
 
 @dataclass
@@ -154,26 +155,29 @@ class Pipeline:
     def attempt(self, i: int) -> Attempt:
         """Solve start ``i`` (0 ≤ i < len(starts)) and verify the result on exact geometry. A
         solution whose faults all follow from active contacts off the exact surface (the
-        sphere sets' error; :meth:`_refinable`) is solved once more with each such distance row
-        shifted by exact − smooth, and verified again."""
+        sphere sets' error; :meth:`_refinable`) is solved again with each such distance row
+        shifted by exact − smooth, and verified again; at most :data:`REFINE_ROUNDS` times (a
+        contact that moves meets another part of the sphere set)."""
         inst, w = self.instance, self.starts[i]
         res = self.nlp.solve(self.space.point(w.x), contacts=w.contacts)
         t0 = time.perf_counter()
         cfg, ver, reasons, exact = self._check(res)
         solve_time, iterations, refined = res.wall_time, res.iterations, None
-        if self._refinable(res, ver, exact):
+        rounds = 0
+        while rounds < REFINE_ROUNDS and self._refinable(res, ver, exact):
+            # exact − smooth at this solution (a moved contact sees another sphere-set error)
             offsets = {(c.link, c.payload): exact[(c.link, c.payload)] - c.distance for c in res.contacts}
             t1 = time.perf_counter()
             again = self.nlp.solve(res, REFINE_OPTIONS, contacts=w.contacts, offsets=offsets)
             t0 += time.perf_counter() - t1            # verify_time: checks and loads, not this solve
             solve_time, iterations = solve_time + again.wall_time, iterations + again.iterations
             refined = {k[0]: round(v * 1e3, 4) for k, v in offsets.items()}
-            res = again
+            res, rounds = again, rounds + 1
             cfg, ver, reasons, exact = self._check(res)
         solver = {"method": "nlp", "formulation": self.nlp.formulation.name, "status": res.status,
                   "success": bool(res.success), "iterations": int(iterations), "time": float(solve_time),
                   "seed": self.seed, "start": i, "objective": float(res.objective),
-                  **({"refined_offsets_mm": refined} if refined is not None else {}),
+                  **({"refined_offsets_mm": refined, "refinements": rounds} if refined is not None else {}),
                   "residuals": {k: float(v) for k, v in res.residuals.items()},
                   "active_contacts": [c.link for c in res.contacts],
                   "coordinates": self.space.names,
