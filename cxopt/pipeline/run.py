@@ -10,9 +10,9 @@ exact Q > 0 and ≥ Q_min), whose NLP-active contacts are not within the contact
 surface, or that repeats a grasp already returned. A solution (converged, or at Ipopt's
 iteration limit) whose faults all come from active contacts off the exact surface by more than
 the tolerance (sphere sets approximate box-like links to 2 mm; exact Q then misses such a
-contact, and one too deep penetrates) is solved once more from itself with each such contact's
+contact, and one too deep penetrates) is solved again from itself with each such contact's
 distance row held at −(exact − smooth) (:meth:`cxopt.nlp.solve.NLP.solve` ``offsets``), then
-verified again. :class:`Pipeline` solves one start at a time
+verified again, at most ``REFINE_ROUNDS`` times. :class:`Pipeline` solves one start at a time
 (what ``cxopt batch`` distributes); :func:`run` loops over the starts and removes duplicates.
 """
 
