@@ -7,6 +7,11 @@ from pathlib import Path
 
 import pytest
 
+# the tests compile only small programmes to C (the paper instance's); larger ones run on
+# CasADi's interpreted functions, which give the same values, so a fresh machine does not spend
+# minutes in gcc. Set before cxopt is imported (cxopt.nlp.compile reads it once).
+os.environ.setdefault("CXOPT_JIT_MAX_INSTRUCTIONS", "250000")
+
 REPO = Path(__file__).resolve().parents[1]
 
 

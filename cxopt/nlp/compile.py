@@ -1,8 +1,9 @@
 """Turning a :class:`~cxopt.nlp.build.Problem` into an Ipopt solver, optionally compiled to C.
 
 With ``jit`` the derivative oracles Ipopt calls every iteration (objective gradient, constraint
-Jacobian, Lagrangian Hessian — exact derivatives by CasADi's AD) are generated as C, compiled
-with the system C compiler and loaded; the shared library is kept in a disk cache keyed by the
+Jacobian, Lagrangian Hessian — exact derivatives by CasADi's AD) are generated as C, cut into
+files of straight-line parts (:mod:`cxopt.nlp.csplit`), compiled with the system C compiler
+(``$CC``, default gcc), the files in parallel, and loaded; the shared library is kept in a disk cache keyed by the
 source's hash (``<cache root>/nlp``, see :func:`cache_root`), so a second process skips the
 compilation. Any failure (no compiler, a compile error or timeout, oracles too large to compile
 in reasonable time) falls back to CasADi's interpreted functions, recorded in
@@ -17,17 +18,22 @@ import shutil
 import subprocess
 import tempfile
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
+from .csplit import split_source
+
 IPOPT_DEFAULTS = {"print_level": 0, "sb": "yes", "tol": 1e-8, "max_iter": 150,
                   "mu_strategy": "adaptive"}
-CFLAGS = ["-O1", "-fPIC", "-shared"]
-# Larger oracles are interpreted: gcc takes minutes (or runs out of memory) on tens of MB of C.
-JIT_MAX_INSTRUCTIONS = int(os.environ.get("CXOPT_JIT_MAX_INSTRUCTIONS", "250000"))
+CFLAGS = ["-O1", "-fPIC"]
+# Larger oracles are interpreted: gcc's time grows with the source (about 15 k CasADi
+# instructions per second of wall time on 2 cores, split by :mod:`cxopt.nlp.csplit`), so the
+# box and mesh programmes of the Allegro (3–9 M instructions) would take 4–10 minutes.
+JIT_MAX_INSTRUCTIONS = int(os.environ.get("CXOPT_JIT_MAX_INSTRUCTIONS", "2000000"))
 COMPILE_TIMEOUT = 600.0  # [s]
 
 
@@ -154,15 +160,15 @@ def _compiled_solver(nlp: dict, opts: dict, curvature) -> ca.Function:
     if size > JIT_MAX_INSTRUCTIONS:
         raise RuntimeError(f"{size} instructions > CXOPT_JIT_MAX_INSTRUCTIONS = {JIT_MAX_INSTRUCTIONS} "
                            "(the C source would take too long to compile)")
-    cg = ca.CodeGenerator("cxopt_nlp.c", {"with_header": False})
-    for fn in funcs:
+    sources = {}
+    for fn in funcs:   # one file each (their helpers carry the file's prefix), compiled side by side
+        cg = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False})
         cg.add(fn)
-    source = cg.dump()
-    digest = hashlib.sha1((source + " ".join(CFLAGS)).encode()).hexdigest()[:20]
-    folder = cache_dir()
-    lib = folder / f"nlp_{digest}.so"
+        sources.update(split_source(fn.name(), cg.dump()))
+    digest = hashlib.sha1(("".join(sources.values()) + " ".join(CFLAGS)).encode()).hexdigest()[:20]
+    lib = cache_dir() / f"nlp_{digest}.so"
     if not lib.is_file():
-        _compile(source, lib)
+        _compile(sources, lib)
     ext = {fn.name(): ca.external(fn.name(), str(lib)) for fn in funcs}
     options = _solver_options(opts)
     # f and g stay SX (cheap, and CasADi differentiates them for its own bookkeeping); the
@@ -171,20 +177,29 @@ def _compiled_solver(nlp: dict, opts: dict, curvature) -> ca.Function:
     return ca.nlpsol("cxopt_nlp", "ipopt", nlp, options)
 
 
-def _compile(source: str, lib: Path) -> None:
-    """Compile C ``source`` into the shared library ``lib`` (atomically)."""
+def _compile(sources: dict[str, str], lib: Path) -> None:
+    """Compile C ``sources`` (name -> text) into the shared library ``lib`` (atomically), the
+    files in parallel on the machine's cores."""
     cc = os.environ.get("CC", "gcc")
     if shutil.which(cc) is None:
         raise RuntimeError(f"no C compiler ({cc})")
     lib.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
-        c_file = Path(tmp) / "nlp.c"
-        c_file.write_text(source)
+        objects = []
+        for name, text in sources.items():
+            (Path(tmp) / f"{name}.c").write_text(text)
+            objects.append(str(Path(tmp) / f"{name}.o"))
+
+        def run(args):
+            res = subprocess.run(args, capture_output=True, text=True, timeout=COMPILE_TIMEOUT)
+            if res.returncode != 0:
+                raise RuntimeError(f"{cc} failed: {res.stderr.strip()[:500]}")
+
+        jobs = [[cc, *CFLAGS, "-c", o[:-2] + ".c", "-o", o] for o in objects]
+        with ThreadPoolExecutor(max(1, min(len(jobs), os.cpu_count() or 1))) as pool:
+            list(pool.map(run, jobs))
         out = Path(tmp) / "nlp.so"
-        res = subprocess.run([cc, *CFLAGS, str(c_file), "-o", str(out), "-lm"], capture_output=True, text=True,
-                             timeout=COMPILE_TIMEOUT)
-        if res.returncode != 0:
-            raise RuntimeError(f"{cc} failed: {res.stderr.strip()[:500]}")
+        run([cc, "-shared", *objects, "-o", str(out), "-lm"])
         tmp_lib = lib.with_suffix(f".{os.getpid()}.tmp")
         shutil.copyfile(out, tmp_lib)
         os.replace(tmp_lib, lib)

@@ -1,0 +1,57 @@
+"""Compiling the NLP's functions to C: the split source gives the interpreted values exactly."""
+
+from __future__ import annotations
+
+import shutil
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from cxopt.nlp import compile as comp
+from cxopt.nlp.csplit import split_source
+
+needs_cc = pytest.mark.skipif(shutil.which("gcc") is None, reason="no C compiler")
+
+
+def _function() -> ca.Function:
+    """A long straight-line SX function with the operations the NLP uses."""
+    x = ca.SX.sym("x", 5)
+    e = x
+    for _ in range(40):
+        e = ca.vertcat(ca.sin(e[1:] * e[:-1]) + ca.sqrt(ca.fabs(e[0]) + 1), ca.fmax(e[0], 0.1) ** 2)
+    e = ca.vertcat(e, ca.if_else(x[0] > 0.3, ca.exp(-x[1]), ca.log(1 + x[2] ** 2)))
+    return ca.Function("fx", [x], [e, ca.jacobian(e, x)])
+
+
+def test_split_keeps_every_statement_once():
+    fn = _function()
+    cg = ca.CodeGenerator("fx.c", {"with_header": False})
+    cg.add(fn)
+    src = cg.dump()
+    files = split_source("fx", src, lines_per_part=50, lines_per_file=300)
+    assert len(files) > 3 and "fx" in files
+    statements = [ln for ln in src.splitlines() if ln.startswith("  a") and "=" in ln]
+    moved = [ln for name, text in files.items() if name != "fx" for ln in text.splitlines() if ln.startswith("  a[")]
+    assert len(moved) == len(statements)
+    # a source not in CasADi's SX form is left whole
+    assert split_source("other", "int f(void) { return 1; }\n") == {"other": "int f(void) { return 1; }\n"}
+
+
+@needs_cc
+def test_split_library_is_bit_identical_to_the_interpreter(tmp_path):
+    fn = _function()
+    cg = ca.CodeGenerator("fx.c", {"with_header": False})
+    cg.add(fn)
+    lib = tmp_path / "fx.so"
+    comp._compile(split_source("fx", cg.dump(), lines_per_part=50, lines_per_file=300), lib)
+    ext = ca.external("fx", str(lib))
+    for v in (np.linspace(0.1, 0.9, 5), np.array([0.5, -0.2, 0.3, 1.5, -0.7])):
+        for a, b in zip(ext(v), fn(v)):
+            assert np.array_equal(np.asarray(a), np.asarray(b))
+
+
+@needs_cc
+def test_compile_error_names_the_compiler(tmp_path):
+    with pytest.raises(RuntimeError, match="failed"):
+        comp._compile({"bad": "this is not C"}, tmp_path / "bad.so")
