@@ -3,11 +3,11 @@
 With ``jit`` the derivative oracles Ipopt calls every iteration (objective gradient, constraint
 Jacobian, Lagrangian Hessian — exact derivatives by CasADi's AD) are generated as C, cut into
 files of straight-line parts (:mod:`cxopt.nlp.csplit`), compiled with the system C compiler
-(``$CC``, default gcc), the files in parallel, and loaded; the shared library is kept in a disk cache keyed by the
-source's hash (``<cache root>/nlp``, see :func:`cache_root`), so a second process skips the
-compilation. Any failure (no compiler, a compile error or timeout, oracles too large to compile
-in reasonable time) falls back to CasADi's interpreted functions, recorded in
-:attr:`CompiledNLP.jit_error`.
+(``$CC``, default gcc), the files in parallel, and loaded; the shared library is kept in a disk
+cache keyed by the source's hash (``<cache root>/nlp``, see :func:`cache_root`), so a second
+process skips the compilation. Any failure (no compiler, a compile error or timeout, oracles
+too large to compile in reasonable time) falls back to CasADi's interpreted functions, recorded
+in :attr:`CompiledNLP.jit_error`.
 """
 
 from __future__ import annotations
