@@ -154,27 +154,45 @@ def _jacobian(g, x, curvature):
     return ca.vertcat(*parts)
 
 
+ORACLES = ("nlp_grad_f", "nlp_jac_g", "nlp_hess_l")   # the compiled ones, by CasADi's names
+
+
 def _compiled_solver(nlp: dict, opts: dict, curvature) -> ca.Function:
-    funcs = _oracles(nlp, curvature)[2:]
-    size = sum(fn.n_instructions() for fn in funcs)
-    if size > JIT_MAX_INSTRUCTIONS:
-        raise RuntimeError(f"{size} instructions > CXOPT_JIT_MAX_INSTRUCTIONS = {JIT_MAX_INSTRUCTIONS} "
-                           "(the C source would take too long to compile)")
-    sources = {}
-    for fn in funcs:   # one file each (their helpers carry the file's prefix), compiled side by side
-        cg = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False})
-        cg.add(fn)
-        sources.update(split_source(fn.name(), cg.dump()))
-    digest = hashlib.sha1(("".join(sources.values()) + " ".join(CFLAGS)).encode()).hexdigest()[:20]
-    lib = cache_dir() / f"nlp_{digest}.so"
+    lib = cache_dir() / f"nlp_{_cache_key(nlp, curvature)}.so"
     if not lib.is_file():
+        funcs = _oracles(nlp, curvature)[2:]
+        size = sum(fn.n_instructions() for fn in funcs)
+        if size > JIT_MAX_INSTRUCTIONS:
+            raise RuntimeError(f"{size} instructions > CXOPT_JIT_MAX_INSTRUCTIONS = {JIT_MAX_INSTRUCTIONS} "
+                               "(the C source would take too long to compile)")
+        sources = {}
+        for fn in funcs:   # one file each (their helpers carry the file's prefix), compiled side by side
+            cg = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False})
+            cg.add(fn)
+            sources.update(split_source(fn.name(), cg.dump()))
         _compile(sources, lib)
-    ext = {fn.name(): ca.external(fn.name(), str(lib)) for fn in funcs}
+    ext = {name: ca.external(name, str(lib)) for name in ORACLES}
     options = _solver_options(opts)
     # f and g stay SX (cheap, and CasADi differentiates them for its own bookkeeping); the
     # derivatives Ipopt calls every iteration are the compiled ones
     options.update({"grad_f": ext["nlp_grad_f"], "jac_g": ext["nlp_jac_g"], "hess_lag": ext["nlp_hess_l"]})
     return ca.nlpsol("cxopt_nlp", "ipopt", nlp, options)
+
+
+def _cache_key(nlp: dict, curvature) -> str:
+    """The compiled library's name: a hash of what determines its code — the programme (f and g
+    serialized), the curvature mask, the compiler flags, CasADi's version and the code that
+    derives and writes the oracles (this module and :mod:`cxopt.nlp.csplit`). Cheaper than
+    generating the C (a cache hit then costs no code generation)."""
+    from . import csplit
+
+    fg = ca.Function("nlp_fg", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]])
+    h = hashlib.sha1(fg.serialize().encode())
+    h.update(np.asarray(curvature, np.int8).tobytes())
+    h.update(" ".join([*CFLAGS, ca.__version__]).encode())
+    for module in (__file__, csplit.__file__):
+        h.update(Path(module).read_bytes())
+    return h.hexdigest()[:20]
 
 
 def _compile(sources: dict[str, str], lib: Path) -> None:
