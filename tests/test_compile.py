@@ -55,3 +55,12 @@ def test_split_library_is_bit_identical_to_the_interpreter(tmp_path):
 def test_compile_error_names_the_compiler(tmp_path):
     with pytest.raises(RuntimeError, match="failed"):
         comp._compile({"bad": "this is not C"}, tmp_path / "bad.so")
+
+
+def test_cache_key_follows_the_programme():
+    x, p = ca.SX.sym("x", 2), ca.SX.sym("p")
+    nlp = {"x": x, "p": p, "f": ca.sumsqr(x - p), "g": ca.vertcat(x[0] * x[1], ca.sin(x[0]))}
+    key = comp._cache_key(nlp, np.ones(2))
+    assert key == comp._cache_key(dict(nlp), np.ones(2))                  # deterministic
+    assert key != comp._cache_key(nlp, np.array([1, 0]))                  # curvature mask
+    assert key != comp._cache_key({**nlp, "g": ca.vertcat(x[0] * x[1], ca.cos(x[0]))}, np.ones(2))
