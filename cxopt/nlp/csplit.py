@@ -5,8 +5,8 @@ variable (``casadi_real a0000, a0001, …;``), then one assignment per instructi
 one such function grows faster than its length (176 s at ``-O1`` for the 283 k-instruction
 Jacobian of ``allegro_sphere``). :func:`split_source` moves the body into part functions of a
 few thousand lines that share the work variables through one array, grouped into separate
-files (compiled side by side); the Jacobian then takes 32 s of compiler time. The parts run the
-same instructions in the same order: the results are bit-identical.
+files (compiled side by side); the Jacobian then takes 32–34 s of compiler time. The parts run
+the same instructions in the same order: the results are bit-identical.
 """
 
 from __future__ import annotations
