@@ -64,3 +64,17 @@ def test_cache_key_follows_the_programme():
     assert key == comp._cache_key(dict(nlp), np.ones(2))                  # deterministic
     assert key != comp._cache_key(nlp, np.array([1, 0]))                  # curvature mask
     assert key != comp._cache_key({**nlp, "g": ca.vertcat(x[0] * x[1], ca.cos(x[0]))}, np.ones(2))
+
+
+@needs_cc
+def test_a_compilation_is_announced_once(monkeypatch, tmp_path):
+    from cxopt.instance import load_instance
+    from cxopt.nlp.build import build_nlp
+
+    lines = []
+    monkeypatch.setattr(comp, "COMPILE_NOTICE", lines.append)
+    monkeypatch.setattr(comp, "cache_dir", lambda: tmp_path)
+    inst = load_instance("paper_utah_mit_sphere")
+    assert build_nlp(inst, "optimal", jit=True, cache=False).compiled.jit
+    assert build_nlp(inst, "optimal", jit=True, cache=False).compiled.jit      # from the disk cache
+    assert len(lines) == 1 and "compiling" in lines[0] and str(tmp_path) in lines[0]

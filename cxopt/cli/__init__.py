@@ -34,6 +34,9 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "run", None):
         parser.print_help()
         return 0
+    from ..nlp import compile as nlp_compile
+
+    nlp_compile.COMPILE_NOTICE = lambda line: print(line, file=sys.stderr, flush=True)
     try:
         return int(args.run(args) or 0)
     except InputError as exc:

@@ -35,6 +35,8 @@ CFLAGS = ["-O1", "-fPIC"]
 # box and mesh programmes of the Allegro (3–9 M instructions) would take 4–10 minutes.
 JIT_MAX_INSTRUCTIONS = int(os.environ.get("CXOPT_JIT_MAX_INSTRUCTIONS", "2000000"))
 COMPILE_TIMEOUT = 600.0  # [s]
+# called with one line before a compilation starts (the CLI prints it on stderr); None: silent
+COMPILE_NOTICE = None
 
 
 def jit_default() -> bool:
@@ -170,6 +172,9 @@ def _compiled_solver(nlp: dict, opts: dict, curvature) -> ca.Function:
             cg = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False})
             cg.add(fn)
             sources.update(split_source(fn.name(), cg.dump()))
+        if COMPILE_NOTICE is not None:
+            COMPILE_NOTICE(f"cxopt: compiling the NLP's derivatives to C, once ({size // 1000} k CasADi "
+                           f"instructions; kept in {lib.parent})")
         _compile(sources, lib)
     ext = {name: ca.external(name, str(lib)) for name in ORACLES}
     options = _solver_options(opts)
