@@ -166,7 +166,8 @@ Regenerate: `{command}`
 
 Instance `{args.instance}`, {args.starts} starts (seed {args.seed}), formulation `optimal`; one
 fresh process per run, wall time from before importing cxopt to the end of the batch (worker start-up and
-any NLP build included). "serial loop" is `cxopt.pipeline.run` (no batch machinery). "prepare": the
+any NLP build included; the build loads the NLP's compiled C from the disk cache, which a
+first-ever run fills with a one-off compile). "serial loop" is `cxopt.pipeline.run` (no batch machinery). "prepare": the
 main process computing the warm starts once (and, for workers forked from it, building the NLP they
 inherit) before the workers take tasks; "first result": from the start to the first finished task.
 Machine: {os.cpu_count()} cores, shared with other jobs; load average (1/5/15 min) before the runs
