@@ -36,6 +36,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     from ..nlp import compile as nlp_compile
 
+    previous = nlp_compile.COMPILE_NOTICE     # a compilation is announced on stderr, for this command
     nlp_compile.COMPILE_NOTICE = lambda line: print(line, file=sys.stderr, flush=True)
     try:
         return int(args.run(args) or 0)
@@ -48,6 +49,8 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"cxopt {args.command}: interrupted", file=sys.stderr)
         return 130
+    finally:
+        nlp_compile.COMPILE_NOTICE = previous
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -25,7 +25,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from .csplit import split_source
+from . import csplit
 
 IPOPT_DEFAULTS = {"print_level": 0, "sb": "yes", "tol": 1e-8, "max_iter": 150,
                   "mu_strategy": "adaptive"}
@@ -171,7 +171,7 @@ def _compiled_solver(nlp: dict, opts: dict, curvature) -> ca.Function:
         for fn in funcs:   # one file each (their helpers carry the file's prefix), compiled side by side
             cg = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False})
             cg.add(fn)
-            sources.update(split_source(fn.name(), cg.dump()))
+            sources.update(csplit.split_source(fn.name(), cg.dump()))
         if COMPILE_NOTICE is not None:
             COMPILE_NOTICE(f"cxopt: compiling the NLP's derivatives to C, once ({size // 1000} k CasADi "
                            f"instructions; kept in {lib.parent})")
@@ -189,8 +189,6 @@ def _cache_key(nlp: dict, curvature) -> str:
     serialized), the curvature mask, the compiler flags, CasADi's version and the code that
     derives and writes the oracles (this module and :mod:`cxopt.nlp.csplit`). Cheaper than
     generating the C (a cache hit then costs no code generation)."""
-    from . import csplit
-
     fg = ca.Function("nlp_fg", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]])
     h = hashlib.sha1(fg.serialize().encode())
     h.update(np.asarray(curvature, np.int8).tobytes())
