@@ -180,3 +180,14 @@ def test_refinement_rounds_are_bounded(paper):
     assert len(calls) == 1 + REFINE_ROUNDS
     assert calls[0] is None and all(c is not None for c in calls[1:])
     assert a.grasp.solver["refinements"] == REFINE_ROUNDS
+
+
+def test_two_payload_starts_give_each_payload_three_contacts():
+    """A finger may bring a contact to each of two balls: the best starts of two balls held at
+    once have ≥ 3 contacts on each (two point contacts never resist the torque about their line)."""
+    inst = load_instance("allegro_two_spheres")
+    assert WarmStartSettings().combinations(2) == 4 * WarmStartSettings().combinations(1)
+    best = WarmStarter(inst).starts(2, seed=0)[0]
+    assert best.score > 0.0
+    assert all(sum(d.payload == j for d in best.contacts) >= 3 for j in range(2))
+    assert len(best.contacts) > len(inst.active_fingers) + 1    # some finger or the palm touches both

@@ -6,7 +6,11 @@ joints are sampled alone (scrambled Sobol, seeded) and kept when the finger's cl
 within ``[-inner, outer]`` of the payload surface on exact geometry (near the boundary of
 Ψ_pyld,i); one kept sample per finger is combined into a full CX point, combinations in
 finger–finger collision are dropped, and the rest are ranked by the exact quality of their
-near-contacts (the instance's measure), best first. The ranking computes a convex hull only for
+near-contacts (the instance's measure; with several payloads the smallest payload's), best
+first. A finger (and the palm) brings one near-contact to each payload it is near, so with two
+payloads one finger may hold both: with one contact per finger, four fingers and the palm give
+two balls at most 3 + 2 contacts, and two point contacts with friction never resist the torque
+about the line through them (Q1 = 0). The ranking computes a convex hull only for
 candidates whose support-value upper bound on Q1 can still reach the k best found (the same
 starts as computing every hull; ~1/3 of them are computed on the Allegro instances).
 """
@@ -27,8 +31,9 @@ from ..sets.parts import PALM
 
 @dataclass(frozen=True)
 class WarmStart:
-    """A start: CX coordinates ``x`` shape=(dim,), its near-contacts (one per contacting finger:
-    the finger's closest link, and the palm when near), and its ranking ``score`` (quality)."""
+    """A start: CX coordinates ``x`` shape=(dim,), its near-contacts (per contacting finger and
+    payload the finger is near: the finger's closest link, and the palm's when near), and its
+    ranking ``score`` (quality)."""
 
     x: np.ndarray
     contacts: tuple[LinkDistance, ...]
@@ -37,13 +42,22 @@ class WarmStart:
 
 @dataclass(frozen=True)
 class WarmStartSettings:
-    """Sampling sizes and the boundary band [m] (``inner`` inside, ``outer`` outside the surface)."""
+    """Sampling sizes and the boundary band [m] (``inner`` inside, ``outer`` outside the surface).
+
+    ``combinations_per_pose`` is for one payload; with J payloads it is multiplied by
+    ``payload_factor`` ** (J − 1): a random combination gives every payload the three contacts
+    force closure needs less often the more payloads share the fingers."""
 
     poses: int = 16
     samples_per_finger: int = 256
     combinations_per_pose: int = 128
+    payload_factor: int = 4
     inner: float = 0.004
     outer: float = 0.012
+
+    def combinations(self, n_payloads: int) -> int:
+        """Combinations of finger samples drawn per payload pose."""
+        return self.combinations_per_pose * self.payload_factor ** max(n_payloads - 1, 0)
 
 
 def _sobol(dim: int, n: int, rng: np.random.Generator) -> np.ndarray:
@@ -96,11 +110,16 @@ class WarmStarter:
             return []
         return [d for d in dists if d.link in self.contact_links]
 
-    def _pick(self, near: list[LinkDistance]) -> LinkDistance:
-        """The contact to make active: the closest link among those the NLP models exactly
-        (spheres and capsules, e.g. fingertips), else the closest link."""
-        exact = [d for d in near if d.link in self.exact_links]
-        return min(exact or near, key=lambda d: d.distance)
+    def _pick(self, near: list[LinkDistance]) -> list[LinkDistance]:
+        """The contacts to make active, one per payload the links are near: the closest link
+        among those the NLP models exactly (spheres and capsules, e.g. fingertips), else the
+        closest link."""
+        picked = []
+        for j in sorted({d.payload for d in near}):
+            mine = [d for d in near if d.payload == j]
+            exact = [d for d in mine if d.link in self.exact_links]
+            picked.append(min(exact or mine, key=lambda d: d.distance))
+        return picked
 
     def starts(self, k: int, seed: int = 0) -> list[WarmStart]:
         """Up to ``k`` distinct warm starts, best score first; reproducible for a given seed."""
@@ -123,17 +142,17 @@ class WarmStarter:
                     if near:
                         kept.setdefault(f, []).append((x[idx], self._pick(near)))
             palm = self._near(x_pose, self.palm_links) if self.palm_links else []
-            palm = [self._pick(palm)] if palm else []
+            palm = self._pick(palm) if palm else []
             touching = [f for f in self.fingers if kept.get(f)]
             if len(touching) + bool(palm) < 2:
                 continue
-            for _ in range(s.combinations_per_pose):
+            for _ in range(s.combinations(n_payloads)):
                 x = x_pose.copy()
                 contacts = list(palm)
                 for f in touching:
-                    values, d = kept[f][rng.integers(len(kept[f]))]
+                    values, picked = kept[f][rng.integers(len(kept[f]))]
                     x[self.finger_idx[f]] = values
-                    contacts.append(d)
+                    contacts.extend(picked)
                 if any(sum(d.payload == j for d in contacts) < 2 for j in range(n_payloads)):
                     continue                      # every payload needs two contacts to be held
                 cfg = self.space.point(x)
