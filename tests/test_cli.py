@@ -51,3 +51,17 @@ def test_no_traceback_in_a_real_process(tmp_path):
     r = subprocess.run([sys.executable, "-m", "cxopt", "check", str(bad)], capture_output=True, text=True)
     assert r.returncode == 2
     assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_solve_lists_contacts_by_payload_when_there_are_several():
+    from types import SimpleNamespace
+
+    from cxopt.cli.solve import _contact_links
+    from cxopt.instance import load_instance
+
+    c = lambda link, obj: SimpleNamespace(link=link, object=obj)   # noqa: E731
+    g = SimpleNamespace(contacts=[c("link_3.0_tip", "ball_a"), c("link_7.0", "ball_b"), c("link_15.0_tip", "ball_a")])
+    assert _contact_links(g, load_instance("allegro_two_spheres")) == \
+        "ball_a: link_3.0_tip, link_15.0_tip; ball_b: link_7.0"
+    one = SimpleNamespace(contacts=[c("link_3.0_tip", "ball"), c("link_15.0_tip", "ball")])
+    assert _contact_links(one, load_instance("allegro_sphere")) == "link_3.0_tip, link_15.0_tip"

@@ -63,7 +63,7 @@ def run(args) -> int:
     rows = []
     for k, g in enumerate(report.grasps):
         pen = g.verification.get("max_penetration", 0.0)
-        rows.append([k, f"{g.quality['value']:.4f}", ", ".join(c.link for c in g.contacts),
+        rows.append([k, f"{g.quality['value']:.4f}", _contact_links(g, inst),
                      f"{pen * 1e3:.3f}", f"{g.solver['time'] * 1e3:.1f}"])
     print(f"\n{len(report.grasps)} verified grasps ({g.quality['measure']}), best first:")
     print(format_table(["#", "Q", "contacts (links)", "max penetration [mm]", "solve [ms]"], rows))
@@ -71,3 +71,10 @@ def run(args) -> int:
         print(f"wrote {args.out}")
     return 0
 
+
+def _contact_links(grasp, inst) -> str:
+    """The contacting links; with several payloads grouped by payload (``ball_a: l1, l2; ball_b: …``)."""
+    if len(inst.payloads) == 1:
+        return ", ".join(c.link for c in grasp.contacts)
+    return "; ".join(f"{p.name}: " + ", ".join(c.link for c in grasp.contacts if c.object == p.name)
+                     for p in inst.payloads)
