@@ -125,6 +125,11 @@ def _parse(d: Any, source: Path, where: str) -> Grasp:
     base = source.parent
     urdf = _need(d, "hand_urdf", str, source, where)
     urdf = urdf if Path(urdf).is_absolute() else str((base / urdf).resolve())
+    if not Path(urdf).is_file():   # a file from another machine: a shipped hand is found by name
+        from .hand.library import shipped_urdf
+
+        local = shipped_urdf(str(d.get("hand", "")))
+        urdf = str(local) if local is not None else urdf
     joints = _need(d, "joints", dict, source, where)
     for k, v in joints.items():
         if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):

@@ -66,3 +66,17 @@ def test_bad_jsonl_line(tmp_path):
     with pytest.raises(ResultFileError) as err:
         read_grasps(p)
     assert err.value.key == "line 2"
+
+
+def test_file_from_another_machine_finds_a_shipped_hand_by_name(tmp_path):
+    """A ``hand_urdf`` that does not exist here (another machine's venv) falls back to the
+    shipped hand named by ``hand``; an unknown hand keeps its path (and fails where it is used)."""
+    d = _grasp("allegro_sphere").to_dict()
+    here = d["hand_urdf"]
+    d["hand_urdf"] = "../../elsewhere/venv/allegro_right_hand.urdf"
+    p = tmp_path / "moved.json"
+    p.write_text(json.dumps(d))
+    assert read_grasps(p)[0].hand_urdf == str(load_instance("allegro_sphere").hand.urdf_path) == here
+    d["hand"] = "my_hand"
+    p.write_text(json.dumps(d))
+    assert read_grasps(p)[0].hand_urdf.endswith("elsewhere/venv/allegro_right_hand.urdf")

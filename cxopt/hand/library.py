@@ -43,6 +43,17 @@ def _load_cached(spec_path: Path) -> HandModel:
     return HandModel(read_hand_spec(spec_path))
 
 
+def shipped_urdf(name: str) -> Path | None:
+    """The URDF of shipped hand ``name`` (``utah_mit``, ``allegro``, ``parametric_NxM``) on this
+    machine, or None for any other name."""
+    if name not in SHIPPED and not _PARAMETRIC.match(name):
+        return None
+    try:
+        return Path(load_hand(name).urdf_path)
+    except HandError:
+        return None
+
+
 def load_hand(hand: str | Path, source: str | Path | None = None) -> HandModel:
     """A hand by shipped name (``utah_mit``, ``allegro``, ``parametric_NxM``), spec TOML or URDF.
 
