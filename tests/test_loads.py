@@ -177,6 +177,19 @@ def test_resist_test_wrenches_force_closure_and_scaling():
         check_in_cones(res, p, n, mu, c)
 
 
+def test_force_closure_needs_no_lp_precheck():
+    """With Q1 > 0 every wrench is resistible (with f_min too): the pipeline skips the HiGHS
+    pre-check on verified 6-D grasps; the QP alone gives the same answers."""
+    p, n, c = tetra_grasp()
+    assert q1(p, n, 0.5, c, torque_scale=R) > 0
+    a = resist_test_wrenches(p, n, 0.5, c, torque_scale=R, f_min=0.1)
+    b = resist_test_wrenches(p, n, 0.5, c, torque_scale=R, f_min=0.1, lp_check=False)
+    for name in TEST_WRENCH_NAMES:
+        assert a[name].feasible and b[name].feasible, name
+        assert np.allclose(a[name].forces, b[name].forces, atol=1e-9)
+        check_in_cones(b[name], p, n, 0.5, c, f_min=0.1)
+
+
 def test_resist_test_wrenches_partial():
     p, n, c = three_finger_sphere()  # not force closure: cannot resist an upward pull (+fz)
     out = resist_test_wrenches(p, n, 0.5, c, torque_scale=R)

@@ -17,11 +17,15 @@ GRAVITY = 9.81     # [m/s²]
 AXES = {"+x": (1, 0, 0), "-x": (-1, 0, 0), "+y": (0, 1, 0), "-y": (0, -1, 0), "+z": (0, 0, 1), "-z": (0, 0, -1)}
 
 
-def grasp_loads(instance, cfg, contacts) -> dict:
+def grasp_loads(instance, cfg, contacts, *, force_closure: bool = False) -> dict:
     """Loads per payload: ``{"<payload>": {"weight": {axis: {...}}, "test_wrenches": {name: bool}}}``.
 
     ``contacts`` are :class:`~cxopt.sets.contacts.LinkDistance` of the grasp; forces [N] per
-    contact link, in the hand root frame.
+    contact link, in the hand root frame. ``force_closure``: every payload's ``contacts`` are
+    known to be in force closure with the instance's cones (exact 6-D Q1 > 0). Then every wrench
+    can be resisted (a particular solution plus a large enough interior internal force meets
+    the minimum normal force), so the HiGHS feasibility pre-check of each QP is skipped; ProxQP's
+    own result still decides ``feasible``.
     """
     out = {}
     for j, p in enumerate(instance.payloads):
@@ -36,12 +40,12 @@ def grasp_loads(instance, cfg, contacts) -> dict:
         for axis, g in AXES.items():
             res = solve_loads(pts, nrm, instance.friction, center,
                               gravity_wrench(p.mass, GRAVITY * np.array(g, float)),
-                              n_edges=instance.friction_edges, f_min=F_MIN)
+                              n_edges=instance.friction_edges, f_min=F_MIN, lp_check=not force_closure)
             weight[f"gravity {axis}"] = {"feasible": res.feasible, "status": res.status,
                                          "forces": res.forces.tolist() if res.feasible else None}
         L = instance.torque_scale if instance.torque_scale is not None else p.shape.bounding_radius
         tests = resist_test_wrenches(pts, nrm, instance.friction, center, n_edges=instance.friction_edges,
-                                     f_min=F_MIN, torque_scale=L)
+                                     f_min=F_MIN, torque_scale=L, lp_check=not force_closure)
         out[p.name] = {"contacts": [d.link for d in mine], "f_min": F_MIN, "weight": weight,
                        "test_wrenches": {k: v.feasible for k, v in tests.items()}}
     return out

@@ -186,8 +186,8 @@ class Pipeline:
                         "checked_on": "exact geometry (coal)"}
         grasp = make_grasp(cfg, as_contacts(inst, ver.contacts),
                            {"measure": inst.quality_measure, "value": float(ver.quality)}, verification, solver)
-        if not reasons:
-            grasp.loads = grasp_loads(inst, cfg, ver.contacts)
+        if not reasons:   # verified: with the 6-D measure every payload's Q1 > 0 on ver.contacts
+            grasp.loads = grasp_loads(inst, cfg, ver.contacts, force_closure=inst.quality_measure == "q1")
         return Attempt(i, res.status, bool(res.success), int(iterations), float(solve_time), not reasons,
                        reasons, float(ver.quality), float(w.score), grasp, time.perf_counter() - t0, cfg)
 
