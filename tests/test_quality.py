@@ -10,7 +10,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linprog
-from scipy.spatial import ConvexHull
+from scipy.spatial import ConvexHull, QhullError
 from scipy.spatial.transform import Rotation
 
 from cxopt.errors import InputError
@@ -379,3 +379,38 @@ def test_upper_bound_tight_with_the_facet_normal():
     assert exact > 0
     assert q1_upper_bound(W, u[None, :]) == pytest.approx(exact, rel=1e-7)
     assert q1_upper_bound(np.zeros((0, 6)), unit_directions(6)) == 0.0
+
+
+def test_q1_hull_without_merging_matches_qhull_default(monkeypatch):
+    """The fast hull (qhull Q0, checked) gives qhull's default Q1; a failing Q0 falls back."""
+    import importlib
+
+    from cxopt.quality import primitive_wrenches, q1_of_wrenches
+
+    q1mod = importlib.import_module("cxopt.quality.q1")   # the module (cxopt.quality.q1 is the function)
+
+    rng = np.random.default_rng(7)
+    for trial in range(120):
+        N = int(rng.integers(2, 8))
+        d = rng.standard_normal((N, 3))
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+        if trial % 4 == 0 and N > 2:    # a near-duplicate contact
+            d[1] = d[0] + 1e-7 * rng.standard_normal(3)
+            d[1] /= np.linalg.norm(d[1])
+        W = primitive_wrenches(0.05 * d, -d, 0.5, np.zeros(3), n_edges=8, torque_scale=0.05)
+        try:
+            want = max(float(np.min(-ConvexHull(W).equations[:, -1])), 0.0)
+        except QhullError:       # a flat hull: no interior, Q1 = 0
+            want = 0.0
+        got = q1_of_wrenches(W)
+        assert got == pytest.approx(want, rel=1e-11, abs=1e-12)
+
+    real = q1mod.ConvexHull
+
+    def no_q0(points, qhull_options=None):
+        if qhull_options == "Q0":
+            raise q1mod.QhullError("forced")
+        return real(points)
+
+    monkeypatch.setattr(q1mod, "ConvexHull", no_q0)
+    assert q1_of_wrenches(W) == pytest.approx(want, rel=1e-11, abs=1e-12)
