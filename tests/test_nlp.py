@@ -353,3 +353,26 @@ def test_box_contact_normal_and_point_agree_with_exact_geometry():
             local = quat_to_matrix(np.asarray(quat) / np.linalg.norm(quat)).T @ (P[:, i] - np.asarray(t))
             assert abs(float(box.shape.sd(local[None, :])[0]) - exact.distance) < 2e-3, lk
     assert checked >= 4
+
+
+def test_close_sphere_pairs_are_kept_on_disk(tmp_path, monkeypatch):
+    """The self-collision pruning (most of an Allegro build) is found once, then read back."""
+    from cxopt.nlp import pruning
+
+    monkeypatch.setenv("CXOPT_CACHE_DIR", str(tmp_path))
+    inst = load_instance("utah_mit_sphere")
+    a, b = "index_distal", "middle_distal"
+    sym = SymbolicPoint(inst, prune_samples=200)
+    first = sym.close_sphere_pairs(a, b)
+    assert first                                   # neighbouring fingertips do come close
+    sym.save_pruning()
+    assert len(list((tmp_path / "prune").glob("*.json"))) == 1
+    real = pruning.close_pairs
+    monkeypatch.setattr(pruning, "close_pairs", lambda *args: pytest.fail("recomputed despite the cache"))
+    again = SymbolicPoint(inst, prune_samples=200)
+    assert again.close_sphere_pairs(a, b) == first
+    other = SymbolicPoint(inst, prune_samples=200, prune_distance=0.02)
+    assert other._pair_cache().path != again._pair_cache().path      # another threshold, another file
+    again._pair_cache().path.write_text("{not json")
+    monkeypatch.setattr(pruning, "close_pairs", real)
+    assert SymbolicPoint(inst, prune_samples=200).close_sphere_pairs(a, b) == first   # unreadable: recomputed

@@ -154,6 +154,7 @@ def assemble(instance, form: Formulation, slots: int | None = None) -> Problem:
             # σ_j ≥ Q_min (the set's smooth form is Q_min − σ_j ≤ 0); Q_min is a bound, set per solve
             add(s.name, R.Rows.of([sur.value(j) for j in range(J)], [p.name for p in instance.payloads]), q_min, INF)
         # JointLimits: variable bounds; NearSingularity: per contact slot, below
+    sym.save_pruning()
     if form.singularity == "hard":
         add("singular", sur.singularity_rows(th.singularity_min), -INF, INF)  # lb = 0 for used slots
 

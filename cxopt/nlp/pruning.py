@@ -3,13 +3,21 @@
 Like an SRDF's "never in collision" pairs found by random sampling (MoveIt's setup assistant),
 a sphere of one link is kept against another link only if, in some sampled configuration, it
 comes within ``margin + distance`` of one of that link's spheres. This is a heuristic: the exact self-collision test
-of the verification step is what guarantees the result.
+of the verification step is what guarantees the result. :class:`PairCache` keeps the pairs on
+disk (``<cache>/prune``): finding them is most of an Allegro NLP's build (~3 of 3.8 s).
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
+import os
+from pathlib import Path
+
 import numpy as np
 import pinocchio as pin
+
+from .compile import cache_root
 
 
 def sample_configurations(instance, n: int, seed: int = 0) -> np.ndarray:
@@ -64,3 +72,57 @@ def _bounding(c: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, float]:
     radius [m] (the farthest sphere surface from it, 1 µm larger against round-off)."""
     C = c.mean(axis=1)
     return C, float(np.max(np.linalg.norm(c[0] - C[0], axis=1) + r)) + 1e-6
+
+
+class PairCache:
+    """:func:`close_pairs` per link pair, kept in ``<cache root>/prune/<key>.json``, ``key`` a
+    hash of everything they depend on: every sampled sphere centre (hence the hand, its sphere
+    sets, the free joints and their limits), the radii, the threshold and this module's code.
+    Pairs are computed on a miss; :meth:`save` writes the file when something was added. An
+    unreadable file is recomputed; a read-only cache only costs time.
+
+    ``samples``: link -> world centres, shape=(n, k, 3) [m] (:func:`world_centres`);
+    ``radii``: link -> shape=(k,) [m]; ``threshold`` [m].
+    """
+
+    def __init__(self, samples: dict[str, np.ndarray], radii: dict[str, np.ndarray], threshold: float):
+        self.samples, self.radii, self.threshold = samples, radii, float(threshold)
+        h = hashlib.sha1(repr(self.threshold).encode())
+        for lk in sorted(samples):
+            h.update(lk.encode())
+            h.update(np.ascontiguousarray(samples[lk]).tobytes())
+            h.update(np.ascontiguousarray(radii[lk]).tobytes())
+        h.update(Path(__file__).read_bytes())
+        self.path = cache_root() / "prune" / f"{h.hexdigest()[:20]}.json"
+        self._pairs = self._load()
+        self._added = False
+
+    def pairs(self, a: str, b: str) -> list[tuple[int, int]]:
+        """Sphere pairs (i of ``a``, k of ``b``) that come within the threshold in some sample."""
+        key = f"{a}|{b}"
+        if key not in self._pairs:
+            self._pairs[key] = close_pairs(self.samples[a], self.radii[a], self.samples[b], self.radii[b],
+                                           self.threshold)
+            self._added = True
+        return [(int(i), int(k)) for i, k in self._pairs[key]]
+
+    def save(self) -> None:
+        if not self._added:
+            return
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = self.path.with_suffix(f".{os.getpid()}.tmp")
+            tmp.write_text(json.dumps({k: [list(p) for p in v] for k, v in self._pairs.items()}))
+            os.replace(tmp, self.path)
+            self._added = False
+        except OSError:
+            pass
+
+    def _load(self) -> dict:
+        try:
+            data = json.loads(self.path.read_text())
+            if isinstance(data, dict):
+                return data
+        except (OSError, ValueError):
+            pass
+        return {}

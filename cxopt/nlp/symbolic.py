@@ -78,7 +78,7 @@ class SymbolicPoint:
         self.tau = float(tau)
         self.prune_threshold = instance.thresholds.self_margin + float(prune_distance)
         self.prune_samples = int(prune_samples)
-        self._samples: dict[str, np.ndarray] | None = None
+        self._pairs: pruning.PairCache | None = None
         self._close: dict[tuple[str, str], list[tuple[int, int]]] = {}
         hand = instance.hand
         self.kin = kinematics or CasadiKinematics(hand.model)
@@ -150,16 +150,21 @@ class SymbolicPoint:
         sampled configuration (:mod:`cxopt.nlp.pruning`)."""
         key = (a, b)
         if key not in self._close:
-            self._ensure_samples()
-            self._close[key] = pruning.close_pairs(self._samples[a], self.radii(a), self._samples[b],
-                                                   self.radii(b), self.prune_threshold)
+            self._close[key] = self._pair_cache().pairs(a, b)
         return self._close[key]
 
-    def _ensure_samples(self) -> None:
-        if self._samples is None:
+    def save_pruning(self) -> None:
+        """Keep the close sphere pairs found so far on disk (:class:`~cxopt.nlp.pruning.PairCache`)."""
+        if self._pairs is not None:
+            self._pairs.save()
+
+    def _pair_cache(self) -> "pruning.PairCache":
+        if self._pairs is None:
             links = list(self.spheres)
             Q = pruning.sample_configurations(self.instance, self.prune_samples)
-            self._samples = pruning.world_centres(self.instance, self.spheres, links, Q)
+            samples = pruning.world_centres(self.instance, self.spheres, links, Q)
+            self._pairs = pruning.PairCache(samples, {lk: self.radii(lk) for lk in links}, self.prune_threshold)
+        return self._pairs
 
     def close_spheres(self, a: str, b: str) -> np.ndarray:
         """Indices of ``a``'s spheres that come within the pruning threshold of ``b``'s spheres
