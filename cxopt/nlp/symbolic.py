@@ -79,7 +79,6 @@ class SymbolicPoint:
         self.prune_threshold = instance.thresholds.self_margin + float(prune_distance)
         self.prune_samples = int(prune_samples)
         self._pairs: pruning.PairCache | None = None
-        self._close: dict[tuple[str, str], list[tuple[int, int]]] = {}
         hand = instance.hand
         self.kin = kinematics or CasadiKinematics(hand.model)
         self.spheres = spheres if spheres is not None else nlp_sphere_sets(hand, sphere_error, sphere_fine)
@@ -148,10 +147,7 @@ class SymbolicPoint:
     def close_sphere_pairs(self, a: str, b: str) -> list[tuple[int, int]]:
         """Sphere pairs (i of ``a``, k of ``b``) that come within the pruning threshold in some
         sampled configuration (:mod:`cxopt.nlp.pruning`)."""
-        key = (a, b)
-        if key not in self._close:
-            self._close[key] = self._pair_cache().pairs(a, b)
-        return self._close[key]
+        return self._pair_cache().pairs(a, b)
 
     def save_pruning(self) -> None:
         """Keep the close sphere pairs found so far on disk (:class:`~cxopt.nlp.pruning.PairCache`)."""

@@ -141,8 +141,7 @@ class WarmStarter:
                     near = self._near(x, self.finger_links[f]) if self.finger_links[f] else []
                     if near:
                         kept.setdefault(f, []).append((x[idx], self._pick(near)))
-            palm = self._near(x_pose, self.palm_links) if self.palm_links else []
-            palm = self._pick(palm) if palm else []
+            palm = self._pick(self._near(x_pose, self.palm_links)) if self.palm_links else []
             touching = [f for f in self.fingers if kept.get(f)]
             if len(touching) + bool(palm) < 2:
                 continue
