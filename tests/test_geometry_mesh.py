@@ -99,7 +99,8 @@ def test_smooth_gradient_and_far_field(coarse_peanut, sym):
     lo, hi = m.aabb()
     pts = np.concatenate([m.band_points(30, seed=6), [[0, 0, 0], hi + 0.03, lo - 0.05, [0.3, -0.2, 0.1]]])
     glo, ghi, hh = m.__dict__["_grid_box"]
-    pts = np.concatenate([pts, [ghi - 2 * hh, glo + 2.5 * hh, [0, 0, ghi[2] - 1.5 * hh]]])  # blend zone
+    pts = np.concatenate([pts, [ghi - 2 * hh, glo + 2.5 * hh, [0, 0, ghi[2] - 1.5 * hh],   # the grid's edge
+                                ghi + 0.01, [0, 0, glo[2] - 0.02]]])                           # beyond it
     h = 1e-7
     for p in pts:
         v, gv, Hv = (np.asarray(o) for o in f(p))
@@ -108,6 +109,18 @@ def test_smooth_gradient_and_far_field(coarse_peanut, sym):
         assert np.allclose(gv.ravel(), fd, atol=1e-5)
     # outside the object the smooth sd stays positive, and grows beyond the grid
     assert float(f(hi + 0.03)[0]) > 0.02 and float(f([0.3, -0.2, 0.1])[0]) > 0.2
+
+
+def test_far_field_follows_the_exact_distance(coarse_peanut):
+    """Outside the fine band the grid coarsens geometrically, and beyond it the spline at the
+    nearest grid point plus the distance to it: within 1 % of the exact sd out to 0.35 m."""
+    m = coarse_peanut
+    lo, hi = m.aabb()
+    p = np.random.default_rng(7).uniform(lo - 0.35, hi + 0.35, size=(1500, 3))
+    d = m.sd(p)
+    far = d > m.smooth_band
+    assert far.sum() > 1000
+    assert np.max(np.abs(m.smooth_sd_eval(p[far]) - d[far]) / d[far]) < 0.01
 
 
 def test_spline_is_the_casadi_bspline_interpolant(files):

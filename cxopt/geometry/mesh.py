@@ -11,11 +11,11 @@ import numpy as np
 
 from ..errors import GeometryError
 from ._checks import positive, positive_vector
-from ._smooth import faces_sd, smoothstep
 from ._triangles import EAB, EBC, ECA, VA, VB, VC, closest_on_triangles
 from .shape import Shape
 
 _GRIDS: dict[str, np.ndarray] = {}  # in-memory cache of sampled grids, by content hash
+_EPS = 1e-4  # [m] smoothing of the distance to the grid beyond it (0 on the grid)
 
 
 def cache_dir() -> Path | None:
@@ -60,17 +60,20 @@ class TriangleMesh(Shape):
     recomputed exactly (Ericson), and the sign from the angle-weighted pseudo-normal of the
     nearest feature (face, edge or vertex; Bærentzen & Aanæs 2005), which is exact for a closed,
     consistently oriented mesh. Normal: ``±(p − q)/‖p − q‖``, outward.
-    Smooth (C²): the exact sd sampled on a regular grid of spacing h (``resolution``, default
-    2 mm, coarsened to at most ``max_cells`` nodes per axis) over the bounding box padded by
-    ``smooth_band + 4h``, interpolated by a tensor cubic B-spline (not-a-knot, the same spline as
-    ``ca.interpolant(name, 'bspline', grid, values)``; coefficients fitted with scipy, evaluated
-    by ``ca.Function.bspline``). Within 3h of the grid boundary it blends (C² smoothstep) into
-    the smooth box distance of the mesh's bounding box, which is used beyond the grid. The
-    deviation is the interpolation error, largest at sharp creases (measured: ``smooth_tolerance``).
-    Grids are cached in memory and in :func:`cache_dir` (``.npz``).
+    Smooth (C² on the grid): the exact sd sampled on a tensor grid, spacing h (``resolution``,
+    default 2 mm, coarsened to at most ``max_cells`` nodes per axis) over the bounding box padded
+    by ``smooth_band + 4h``, then nodes ``far_growth`` times farther apart each step out to
+    ``far_field`` beyond the box (where only the sign of a distance row matters), interpolated
+    by a tensor cubic B-spline (not-a-knot, the same spline as ``ca.interpolant(name, 'bspline',
+    grid, values)``; coefficients fitted with scipy, evaluated by ``ca.Function.bspline``).
+    Beyond the grid: the spline at the nearest grid point plus the (smoothed) distance to it.
+    The deviation is the interpolation error, largest at sharp creases (measured:
+    ``smooth_tolerance``). Grids are cached in memory and in :func:`cache_dir` (``.npz``).
     """
 
     kind = "mesh"
+    far_field = 0.3      # [m] beyond the bounding box that the grid reaches
+    far_growth = 1.5     # ratio of successive node spacings outside the fine grid
 
     def __init__(self, file, scale=1.0, *, resolution: float = 2e-3, max_cells: int = 64,
                  source: str | None = None):
@@ -168,7 +171,13 @@ class TriangleMesh(Shape):
         for i in range(3):
             n = int(np.ceil((hi[i] - lo[i] + 2 * pad) / h)) + 1
             c = 0.5 * (lo[i] + hi[i])
-            axes.append(c + (np.arange(n) - (n - 1) / 2) * h)
+            fine = c + (np.arange(n) - (n - 1) / 2) * h
+            out, step = [fine[-1]], h
+            while out[-1] < hi[i] + self.far_field:
+                step *= self.far_growth
+                out.append(out[-1] + step)
+            right = np.array(out[1:])
+            axes.append(np.concatenate([2 * c - right[::-1], fine, right]))
         key = hashlib.sha1(self.vertices.tobytes() + self.faces.tobytes()
                            + np.concatenate(axes).tobytes()).hexdigest()
         values = _GRIDS.get(key)
@@ -206,21 +215,20 @@ class TriangleMesh(Shape):
                 knots.append(list(map(float, t)))
             f = ca.Function.bspline("mesh_sdf", knots, np.asarray(c).ravel(order="C").tolist(), [3, 3, 3], 1, {})
             self.__dict__["_spline_fn"] = f
+            # the grid's box and its finest spacing h
             self.__dict__["_grid_box"] = (np.array([a[0] for a in axes]), np.array([a[-1] for a in axes]),
-                                          float(axes[0][1] - axes[0][0]))
+                                          float(np.diff(axes[0]).min()))
         return f
 
     def smooth_sd(self, p):
         f = self._spline()
-        glo, ghi, h = self.__dict__["_grid_box"]
-        spline = f.call([p], False, True)[0] if isinstance(p, ca.SX) else f(p)
-        keep = 1
-        for i in range(3):
-            keep = keep * (1 - smoothstep((p[i] - (ghi[i] - 3 * h)) / (2 * h))) \
-                        * (1 - smoothstep(((glo[i] + 3 * h) - p[i]) / (2 * h)))
-        lo, hi = self.aabb()
-        a = ca.vertcat(p[0] - hi[0], lo[0] - p[0], p[1] - hi[1], lo[1] - p[1], p[2] - hi[2], lo[2] - p[2])
-        return keep * spline + (1 - keep) * faces_sd(a, h)
+        glo, ghi, _ = self.__dict__["_grid_box"]
+        if not isinstance(p, (ca.SX, ca.MX)):
+            p = ca.DM(p)
+        pc = ca.fmin(ca.fmax(p, ca.DM(glo)), ca.DM(ghi))          # nearest grid point
+        spline = f.call([pc], False, True)[0] if isinstance(p, ca.SX) else f(pc)
+        e = p - pc                                                # 0 on the grid
+        return spline + ca.sqrt(ca.dot(e, e) + _EPS ** 2) - _EPS
 
     @property
     def smooth_tolerance(self) -> float:
