@@ -111,3 +111,21 @@ def test_bad_urdf_is_a_hand_error(write_toml, tmp_path):
     with pytest.raises(InputError) as err:
         load_instance(path)
     assert isinstance(err.value, HandError) and "bad.urdf" in err.value.path
+
+
+def test_ycb_instance_centres_the_mesh(tmp_path):
+    """The YCB benchmark's instances: the mesh re-centred on its bounding box, a 22-D Allegro
+    instance that loads; a missing object is one line and exit code 2."""
+    import trimesh
+
+    from cxopt.pipeline.ycb import main, ycb_instance
+
+    src = tmp_path / "src"
+    src.mkdir()
+    trimesh.creation.box(extents=[0.04, 0.03, 0.02]).apply_translation([0.1, -0.05, 0.01]).export(src / "brick.obj")
+    inst = load_instance(ycb_instance(src / "brick.obj", tmp_path / "out"))
+    assert inst.name == "allegro_ycb_brick" and inst.cx_dim == 22
+    shape = inst.payloads[0].shape
+    assert np.allclose(shape.vertices.min(axis=0), [-0.02, -0.015, -0.01])
+    assert np.allclose(shape.vertices.max(axis=0), [0.02, 0.015, 0.01])
+    assert main(["--dir", str(src), "--out", str(tmp_path / "x.md"), "nope"]) == 2
