@@ -128,4 +128,7 @@ def test_ycb_instance_centres_the_mesh(tmp_path):
     shape = inst.payloads[0].shape
     assert np.allclose(shape.vertices.min(axis=0), [-0.02, -0.015, -0.01])
     assert np.allclose(shape.vertices.max(axis=0), [0.02, 0.015, 0.01])
+    odd = src / 'a "quoted" \\ name.obj'  # quotes and a backslash stay escaped in the TOML
+    trimesh.creation.box(extents=[0.04, 0.03, 0.02]).export(odd)
+    assert load_instance(ycb_instance(odd, tmp_path / "out")).name == 'allegro_ycb_a "quoted" \\ name'
     assert main(["--dir", str(src), "--out", str(tmp_path / "x.md"), "nope"]) == 2

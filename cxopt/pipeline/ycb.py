@@ -13,6 +13,7 @@ The meshes are not part of the repository: the command reads them where they are
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -22,17 +23,17 @@ from ..errors import GeometryError, InputError
 from ..nlp.compile import cache_root
 from .bench import bench, to_markdown
 
-INSTANCE = """name = "allegro_ycb_{name}"
-description = "Allegro right hand, 16 joints free, YCB {name} (centred mesh) pose free (22-D)"
+INSTANCE = """name = {instance}
+description = {description}
 hand = "allegro"
 
 [joints]
 free = "all"
 
 [[payloads]]
-name = "{name}"
+name = {name}
 shape = "mesh"
-file = "{mesh}"
+file = {mesh}
 scale = 1.0
 mass = 0.1
 position = [0.06, 0.0, 0.07]
@@ -63,7 +64,10 @@ def ycb_instance(obj: Path, out_dir: Path) -> Path:
     centred = out_dir / f"{name}.obj"
     mesh.export(centred)
     path = out_dir / f"allegro_ycb_{name}.toml"
-    path.write_text(INSTANCE.format(name=name, mesh=centred.resolve().as_posix()))
+    q = json.dumps  # a JSON string is a TOML basic string: quotes and backslashes stay escaped
+    path.write_text(INSTANCE.format(
+        instance=q(f"allegro_ycb_{name}"), name=q(name), mesh=q(centred.resolve().as_posix()),
+        description=q(f"Allegro right hand, 16 joints free, YCB {name} (centred mesh) pose free (22-D)")))
     return path
 
 
