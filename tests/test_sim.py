@@ -288,3 +288,24 @@ def test_verified_solver_grasp_holds():
     assert report.grasps, "the solver must return a verified grasp"
     result = hold_test(report.grasps[0], HoldParams())
     assert result.passed, result
+
+
+def test_trace_of_a_push_is_the_hold_tests_push(good, tmp_path, capsys):
+    """``python -m cxopt.sim.trace``: the traced push ends where the hold test's does; rows at
+    the asked times; a grasp that holds never passes the limit; bad input is one line, code 2."""
+    from cxopt.sim.trace import main, trace_push
+
+    r = hold_test(good)
+    t = trace_push(good, "-z", [0, 50, 2000])
+    ref = next(d for d in r.directions if d.direction == "-z")
+    assert t.displacement == pytest.approx(ref.displacement, abs=1e-12) and t.escape_ms is None
+    assert [row.t_ms for row in t.rows] == [0, 50, 2000]
+    assert any(k.startswith("link_3.0_tip|") for k in t.rows[-1].forces) and all(
+        v >= 0 for v in t.rows[-1].forces.values())
+    path = write_grasps(tmp_path / "g.jsonl", [good])
+    assert main([str(path), "--direction=-z", "--times", "0,100"]) == 0
+    assert "no payload passed the limit" in capsys.readouterr().out
+    for argv in ([str(path), "--index", "1"], [str(tmp_path / "missing.jsonl")], [str(path), "--times", "a,b"]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert len(err.strip().splitlines()) == 1 and err.startswith("cxopt:")

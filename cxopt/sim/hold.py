@@ -10,6 +10,9 @@
    for force_time seconds; the direction passes if every payload ends less than
    ``max_displacement`` from and turned less than ``max_rotation_deg`` from its pose in the
    grasp file. The grasp passes if all six do.
+
+:func:`settle` runs steps 1–3 and :func:`push` one force of step 4 (``on_step`` sees every
+simulation step: :mod:`cxopt.sim.trace` logs one push with it).
 """
 
 from __future__ import annotations
@@ -135,10 +138,20 @@ def squeeze_delta(mujoco, sm: SimModel, data, contacts, depth: float) -> np.ndar
     return J.T @ np.linalg.solve(J @ J.T + lam2 * np.eye(len(dx)), dx)
 
 
-def hold_test(grasp: Grasp, params: HoldParams = HoldParams(), source=None) -> HoldResult:
-    """Run the hold test of ``grasp`` (``source`` names its file in errors)."""
+class Settled:
+    """The model after the squeeze and settle: ``sm``, ``data`` (its state), ``ref`` the qpos of
+    the grasp file, ``state`` that state for :func:`push` to restart from."""
+
+    def __init__(self, mujoco, sm: SimModel, data, ref: np.ndarray):
+        self.mujoco, self.sm, self.data, self.ref = mujoco, sm, data, ref
+        self.what = mujoco.mjtState.mjSTATE_INTEGRATION
+        self.state = np.zeros(mujoco.mj_stateSize(sm.model, self.what))
+        mujoco.mj_getState(sm.model, data, self.state, self.what)
+
+
+def _start(grasp: Grasp, params: HoldParams, source):
+    """Build the model at the grasp: (mujoco, sm, data, ref qpos, clip of the controls)."""
     mujoco = import_mujoco()
-    t0 = time.perf_counter()
     sm = build_model(grasp, params, source)
     m = sm.model
     d = mujoco.MjData(m)
@@ -149,40 +162,70 @@ def hold_test(grasp: Grasp, params: HoldParams = HoldParams(), source=None) -> H
     clip = lambda u: np.where(limited, np.clip(u, lo, hi), u)  # noqa: E731
     d.ctrl[:] = clip(sm.q0)
     mujoco.mj_forward(m, d)
-    ref = d.qpos.copy()
-    excess = max(sm.mesh_excess, default=0.0)
+    return mujoco, sm, d, d.qpos.copy(), clip
 
-    pen = penetration_depth(mujoco, sm, d)
-    if pen > params.max_penetration:
-        return HoldResult(False, "penetration", pen, mesh_hull_excess=excess, wall_time=time.perf_counter() - t0)
 
-    contacts = _contacts(mujoco, sm, d, grasp, params, source)
+def _squeeze_and_settle(mujoco, sm: SimModel, d, contacts, clip, params: HoldParams) -> None:
+    """Ramp the targets to the squeeze over ``squeeze_time``, then settle (in place)."""
     target = clip(sm.q0 + squeeze_delta(mujoco, sm, d, contacts, params.squeeze_depth))
     n_ramp = max(1, round(params.squeeze_time / params.timestep))
     for k in range(1, n_ramp + 1):
         d.ctrl[:] = clip(sm.q0 + (target - sm.q0) * (k / n_ramp))
-        mujoco.mj_step(m, d)
-    mujoco.mj_step(m, d, nstep=max(1, round(params.settle_time / params.timestep)))
-    settle = _payload_error(sm, d.qpos, ref)
-    result = HoldResult(False, "dropped", pen, settle[0], settle[1], squeeze_contacts=len(contacts),
-                        mesh_hull_excess=excess)
+        mujoco.mj_step(sm.model, d)
+    mujoco.mj_step(sm.model, d, nstep=max(1, round(params.settle_time / params.timestep)))
+
+
+def push(st: Settled, direction, params: HoldParams, on_step=None) -> tuple[float, float]:
+    """From the settled state, ``force_factor``·m [N] on every payload along ``direction`` for
+    ``force_time``; ``on_step(k, data)`` after each step k = 1…; the worst payload's displacement
+    [m] and rotation [deg] from the grasp file's poses at the end."""
+    mujoco, sm, d = st.mujoco, st.sm, st.data
+    mujoco.mj_setState(sm.model, d, st.state, st.what)
+    d.xfrc_applied[:] = 0.0
+    for body, mass in zip(sm.payload_bodies, sm.masses):
+        d.xfrc_applied[body, :3] = params.force_factor * mass * np.asarray(direction)
+    n_force = max(1, round(params.force_time / params.timestep))
+    if on_step is None:
+        mujoco.mj_step(sm.model, d, nstep=n_force)
+    else:
+        for k in range(1, n_force + 1):
+            mujoco.mj_step(sm.model, d)
+            on_step(k, d)
+    return _payload_error(sm, d.qpos, st.ref)
+
+
+def settle(grasp: Grasp, params: HoldParams = HoldParams(),
+           source=None) -> tuple[Settled | None, HoldResult]:
+    """Steps 1–3 of the protocol: the settled model (None if rejected or unstable) and the
+    result so far (penetration, settle drift, squeeze contacts; ``status`` final if rejected)."""
+    t0 = time.perf_counter()
+    mujoco, sm, d, ref, clip = _start(grasp, params, source)
+    excess = max(sm.mesh_excess, default=0.0)
+    pen = penetration_depth(mujoco, sm, d)
+    if pen > params.max_penetration:
+        return None, HoldResult(False, "penetration", pen, mesh_hull_excess=excess,
+                                wall_time=time.perf_counter() - t0)
+    contacts = _contacts(mujoco, sm, d, grasp, params, source)
+    _squeeze_and_settle(mujoco, sm, d, contacts, clip, params)
+    drift = _payload_error(sm, d.qpos, ref)
+    result = HoldResult(False, "dropped", pen, drift[0], drift[1], squeeze_contacts=len(contacts),
+                        mesh_hull_excess=excess, wall_time=time.perf_counter() - t0)
     if not np.all(np.isfinite(d.qpos)):
         result.status = "unstable"
+        return None, result
+    return Settled(mujoco, sm, d, ref), result
+
+
+def hold_test(grasp: Grasp, params: HoldParams = HoldParams(), source=None) -> HoldResult:
+    """Run the hold test of ``grasp`` (``source`` names its file in errors)."""
+    t0 = time.perf_counter()
+    st, result = settle(grasp, params, source)
+    if st is None:
         result.wall_time = time.perf_counter() - t0
         return result
-
-    what = mujoco.mjtState.mjSTATE_INTEGRATION
-    state = np.zeros(mujoco.mj_stateSize(m, what))
-    mujoco.mj_getState(m, d, state, what)
-    n_force = max(1, round(params.force_time / params.timestep))
     unstable = False
     for name, direction in DIRECTIONS.items():
-        mujoco.mj_setState(m, d, state, what)
-        d.xfrc_applied[:] = 0.0
-        for body, mass in zip(sm.payload_bodies, sm.masses):
-            d.xfrc_applied[body, :3] = params.force_factor * mass * np.asarray(direction)
-        mujoco.mj_step(m, d, nstep=n_force)
-        disp, rot = _payload_error(sm, d.qpos, ref)
+        disp, rot = push(st, direction, params)
         unstable |= not math.isfinite(disp)
         ok = disp < params.max_displacement and rot < params.max_rotation_deg
         result.directions.append(DirectionResult(name, disp, rot, bool(ok)))
