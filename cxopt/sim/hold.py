@@ -149,9 +149,12 @@ class Settled:
         mujoco.mj_getState(sm.model, data, self.state, self.what)
 
 
-def _start(grasp: Grasp, params: HoldParams, source):
-    """Build the model at the grasp: (mujoco, sm, data, ref qpos, clip of the controls)."""
+def settle(grasp: Grasp, params: HoldParams = HoldParams(),
+           source=None) -> tuple[Settled | None, HoldResult]:
+    """Steps 1–3 of the protocol: the settled model (None if rejected or unstable) and the
+    result so far (penetration, settle drift, squeeze contacts; ``status`` final if rejected)."""
     mujoco = import_mujoco()
+    t0 = time.perf_counter()
     sm = build_model(grasp, params, source)
     m = sm.model
     d = mujoco.MjData(m)
@@ -162,17 +165,28 @@ def _start(grasp: Grasp, params: HoldParams, source):
     clip = lambda u: np.where(limited, np.clip(u, lo, hi), u)  # noqa: E731
     d.ctrl[:] = clip(sm.q0)
     mujoco.mj_forward(m, d)
-    return mujoco, sm, d, d.qpos.copy(), clip
+    ref = d.qpos.copy()
+    excess = max(sm.mesh_excess, default=0.0)
 
+    pen = penetration_depth(mujoco, sm, d)
+    if pen > params.max_penetration:
+        return None, HoldResult(False, "penetration", pen, mesh_hull_excess=excess,
+                                wall_time=time.perf_counter() - t0)
 
-def _squeeze_and_settle(mujoco, sm: SimModel, d, contacts, clip, params: HoldParams) -> None:
-    """Ramp the targets to the squeeze over ``squeeze_time``, then settle (in place)."""
+    contacts = _contacts(mujoco, sm, d, grasp, params, source)
     target = clip(sm.q0 + squeeze_delta(mujoco, sm, d, contacts, params.squeeze_depth))
     n_ramp = max(1, round(params.squeeze_time / params.timestep))
     for k in range(1, n_ramp + 1):
         d.ctrl[:] = clip(sm.q0 + (target - sm.q0) * (k / n_ramp))
-        mujoco.mj_step(sm.model, d)
-    mujoco.mj_step(sm.model, d, nstep=max(1, round(params.settle_time / params.timestep)))
+        mujoco.mj_step(m, d)
+    mujoco.mj_step(m, d, nstep=max(1, round(params.settle_time / params.timestep)))
+    drift = _payload_error(sm, d.qpos, ref)
+    result = HoldResult(False, "dropped", pen, drift[0], drift[1], squeeze_contacts=len(contacts),
+                        mesh_hull_excess=excess, wall_time=time.perf_counter() - t0)
+    if not np.all(np.isfinite(d.qpos)):
+        result.status = "unstable"
+        return None, result
+    return Settled(mujoco, sm, d, ref), result
 
 
 def push(st: Settled, direction, params: HoldParams, on_step=None) -> tuple[float, float]:
@@ -192,28 +206,6 @@ def push(st: Settled, direction, params: HoldParams, on_step=None) -> tuple[floa
             mujoco.mj_step(sm.model, d)
             on_step(k, d)
     return _payload_error(sm, d.qpos, st.ref)
-
-
-def settle(grasp: Grasp, params: HoldParams = HoldParams(),
-           source=None) -> tuple[Settled | None, HoldResult]:
-    """Steps 1–3 of the protocol: the settled model (None if rejected or unstable) and the
-    result so far (penetration, settle drift, squeeze contacts; ``status`` final if rejected)."""
-    t0 = time.perf_counter()
-    mujoco, sm, d, ref, clip = _start(grasp, params, source)
-    excess = max(sm.mesh_excess, default=0.0)
-    pen = penetration_depth(mujoco, sm, d)
-    if pen > params.max_penetration:
-        return None, HoldResult(False, "penetration", pen, mesh_hull_excess=excess,
-                                wall_time=time.perf_counter() - t0)
-    contacts = _contacts(mujoco, sm, d, grasp, params, source)
-    _squeeze_and_settle(mujoco, sm, d, contacts, clip, params)
-    drift = _payload_error(sm, d.qpos, ref)
-    result = HoldResult(False, "dropped", pen, drift[0], drift[1], squeeze_contacts=len(contacts),
-                        mesh_hull_excess=excess, wall_time=time.perf_counter() - t0)
-    if not np.all(np.isfinite(d.qpos)):
-        result.status = "unstable"
-        return None, result
-    return Settled(mujoco, sm, d, ref), result
 
 
 def hold_test(grasp: Grasp, params: HoldParams = HoldParams(), source=None) -> HoldResult:
