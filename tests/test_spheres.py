@@ -12,8 +12,9 @@ import pytest
 
 from cxopt.hand import spheres as S
 from cxopt.hand.spheres import SphereSet, merge_capsules, sphere_set_error, sphere_sets
+from cxopt.hand.spheres.primitives import _vec3s
 
-DATA = Path(S.__file__).parent / "data"
+DATA = Path(S.__file__).parents[1] / "data"  # cxopt/hand/data
 TARGET = 0.002
 
 
@@ -156,7 +157,7 @@ def test_box_and_cylinder(geometry):
 
 def test_convex_mesh():
     pts = np.array([[0, 0, 0], [0.03, 0, 0], [0, 0.03, 0], [0, 0, 0.03], [0.02, 0.02, 0.02]], float)
-    hull = coal.Convex.convexHull(S._vec3s(pts), False, None)
+    hull = coal.Convex.convexHull(_vec3s(pts), False, None)
     s, g, model = _single(hull, max_error=0.003)
     out, unc = sphere_set_error(s, g, model)
     assert out <= 0.003 + 1e-6 and unc <= 0.003 + 1e-6
