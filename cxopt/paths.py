@@ -1,7 +1,10 @@
-"""Where the repository's data folders are: ``instances/``, ``formulations/``, ``results/``.
+"""Where the repository's data folders are (``instances/``, ``formulations/``, ``results/``)
+and where cxopt keeps its caches.
 
-cxopt is installed from its source tree (``pip install -e .``), so these sit beside the package;
-``CXOPT_INSTANCES_DIR`` and ``CXOPT_FORMULATIONS_DIR`` point elsewhere when set.
+cxopt is installed from its source tree (``pip install -e .``), so the data folders sit beside
+the package; ``CXOPT_INSTANCES_DIR`` and ``CXOPT_FORMULATIONS_DIR`` point elsewhere when set.
+Every cache (compiled NLPs, sphere sets, sphere pairs, mesh distance grids, generated hands,
+YCB instances) is a folder of :func:`cache_root`, keyed by content, so it is safe to delete.
 """
 
 from __future__ import annotations
@@ -22,3 +25,16 @@ def formulations_dir() -> Path:
 
 def results_dir() -> Path:
     return REPO_ROOT / "results"
+
+
+def cache_root() -> Path:
+    """``$CXOPT_CACHE_DIR``, else ``$XDG_CACHE_HOME/cxopt`` (``~/.cache/cxopt``)."""
+    base = os.environ.get("CXOPT_CACHE_DIR")
+    if base:
+        return Path(base)
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "cxopt"
+
+
+def cache_dir(kind: str) -> Path:
+    """The cache folder of one kind (``"nlp"``, ``"spheres"``, ``"sdf"``, ...): ``<cache root>/kind``."""
+    return cache_root() / kind

@@ -137,7 +137,7 @@ def test_grid_disk_cache(files, tmp_path, monkeypatch):
     monkeypatch.setattr(mesh_mod, "_GRIDS", {})
     a = TriangleMesh(files / "ball.obj", max_cells=16)
     _, va = a.grid()
-    cached = list((tmp_path / "cache").glob("*.npz"))
+    cached = list((tmp_path / "cache" / "sdf").glob("*.npz"))
     assert len(cached) == 1
     monkeypatch.setattr(mesh_mod, "_GRIDS", {})
     monkeypatch.setattr(TriangleMesh, "sd", lambda self, p: pytest.fail("grid recomputed"))

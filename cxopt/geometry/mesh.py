@@ -9,6 +9,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from .. import paths
 from ..errors import GeometryError
 from ._checks import positive, positive_vector
 from ._triangles import EAB, EBC, ECA, VA, VB, VC, closest_on_triangles
@@ -18,14 +19,9 @@ _GRIDS: dict[str, np.ndarray] = {}  # in-memory cache of sampled grids, by conte
 _EPS = 1e-4  # [m] smoothing of the distance to the grid beyond it (0 on the grid)
 
 
-def cache_dir() -> Path | None:
-    """The on-disk grid cache: ``$CXOPT_CACHE_DIR`` if set (empty, ``0`` or ``none`` disables
-    it), else ``$XDG_CACHE_HOME/cxopt/sdf`` or ``~/.cache/cxopt/sdf``."""
-    env = os.environ.get("CXOPT_CACHE_DIR")
-    if env is not None:
-        return None if env.strip().lower() in ("", "0", "none", "off") else Path(env)
-    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
-    return Path(base) / "cxopt" / "sdf"
+def cache_dir() -> Path:
+    """The on-disk grid cache: ``<cache root>/sdf`` (:func:`cxopt.paths.cache_root`)."""
+    return paths.cache_dir("sdf")
 
 
 def _load(path: Path, scale: np.ndarray, source: str):
@@ -181,9 +177,8 @@ class TriangleMesh(Shape):
         key = hashlib.sha1(self.vertices.tobytes() + self.faces.tobytes()
                            + np.concatenate(axes).tobytes()).hexdigest()
         values = _GRIDS.get(key)
-        d = cache_dir()
-        file = d / f"{key}.npz" if d is not None else None
-        if values is None and file is not None and file.is_file():
+        file = cache_dir() / f"{key}.npz"
+        if values is None and file.is_file():
             try:
                 with np.load(file) as z:
                     values = z["values"]
@@ -192,14 +187,13 @@ class TriangleMesh(Shape):
         if values is None or values.shape != tuple(len(a) for a in axes):
             X = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
             values = self.sd(X).reshape(tuple(len(a) for a in axes))
-            if file is not None:
-                try:
-                    file.parent.mkdir(parents=True, exist_ok=True)
-                    tmp = file.with_suffix(f".{os.getpid()}.tmp.npz")
-                    np.savez_compressed(tmp, values=values)
-                    os.replace(tmp, file)
-                except OSError:
-                    pass
+            try:
+                file.parent.mkdir(parents=True, exist_ok=True)
+                tmp = file.with_suffix(f".{os.getpid()}.tmp.npz")
+                np.savez_compressed(tmp, values=values)
+                os.replace(tmp, file)
+            except OSError:
+                pass  # a read-only cache only costs time
         _GRIDS[key] = values
         return axes, values
 

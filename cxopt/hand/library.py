@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import os
 import re
 from functools import lru_cache
 from pathlib import Path
 
+from .. import paths
 from ..errors import HandError
 from .model import HandModel
 from .spec import HandSpec, read_hand_spec
@@ -22,8 +22,8 @@ def hand_names() -> list[str]:
 
 
 def _cache_dir() -> Path:
-    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
-    return base / "cxopt" / "hands"
+    """Generated hands: ``<cache root>/hands`` (:func:`cxopt.paths.cache_root`)."""
+    return paths.cache_dir("hands")
 
 
 def _parametric_spec(n_fingers: int, n_joints: int, source) -> Path:

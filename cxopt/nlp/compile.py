@@ -25,6 +25,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from ..paths import cache_root
 from . import csplit
 
 IPOPT_DEFAULTS = {"print_level": 0, "sb": "yes", "tol": 1e-8, "max_iter": 150,
@@ -44,16 +45,8 @@ def jit_default() -> bool:
     return os.environ.get("CXOPT_JIT", "1").strip().lower() not in ("0", "false", "no", "off")
 
 
-def cache_root() -> Path:
-    """``$CXOPT_CACHE_DIR``, else ``$XDG_CACHE_HOME/cxopt`` (``~/.cache/cxopt``)."""
-    base = os.environ.get("CXOPT_CACHE_DIR")
-    if base:
-        return Path(base)
-    return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "cxopt"
-
-
 def cache_dir() -> Path:
-    """Compiled NLP libraries: ``<cache root>/nlp``."""
+    """Compiled NLP libraries: ``<cache root>/nlp`` (:func:`cxopt.paths.cache_root`)."""
     return cache_root() / "nlp"
 
 

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .compile import cache_root
+from ..paths import cache_root
 
 
 def sample_configurations(instance, n: int, seed: int = 0) -> np.ndarray:

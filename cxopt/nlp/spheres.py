@@ -17,7 +17,7 @@ import os
 import numpy as np
 
 from ..hand.spheres import SphereSet, sphere_sets
-from .compile import cache_root
+from ..paths import cache_root
 
 
 def _capsule_like(hand, link: str) -> bool:

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import GeometryError, InputError
-from ..nlp.compile import cache_root
+from ..paths import cache_root
 from .bench import bench, to_markdown
 
 INSTANCE = """name = {instance}

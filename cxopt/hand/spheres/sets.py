@@ -18,6 +18,7 @@ from typing import Iterable
 
 import numpy as np
 
+from ... import paths
 from .cover import _cover
 from .links import _link_prims, _prim_of, _se3
 from .sampling import _errors, _spheres_sd
@@ -73,9 +74,8 @@ _SOURCE_HASH = hashlib.sha1(b"".join(p.read_bytes() for p in _SOURCE_FILES)).hex
 
 
 def cache_dir() -> Path:
-    """Where sphere sets are cached: ``$XDG_CACHE_HOME/cxopt/spheres`` (``~/.cache`` by default)."""
-    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
-    return base / "cxopt" / "spheres"
+    """Where sphere sets are cached: ``<cache root>/spheres`` (:func:`cxopt.paths.cache_root`)."""
+    return paths.cache_dir("spheres")
 
 
 def _disk_path(key, e_out, e_unc) -> Path:
