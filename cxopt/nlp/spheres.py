@@ -5,8 +5,9 @@ spheres of the capsule's radius on its segment, spaced so the shape sticks out o
 at most ``fine`` (0.5 mm): a contact between the spheres and a payload is a contact of the exact
 capsule within ``fine``, for a handful of spheres. Other links (boxes, meshes) get the
 two-sided set of ``error`` (both ways; a fine set of a box needs hundreds of spheres). Sets are
-cached on disk (``<cache>/spheres``) by the URDF's content and the targets. :func:`link_errors`
-gives each link's error bound (how far the exact shape may stick out of its spheres).
+cached on disk (``<cache>/spheres``) by the URDF's content, the targets and the source of the
+construction (:mod:`cxopt.hand.spheres`). :func:`link_errors` gives each link's error bound (how
+far the exact shape may stick out of its spheres).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import os
 import numpy as np
 
 from ..hand.spheres import SphereSet, sphere_sets
+from ..hand.spheres.sets import SOURCE_HASH
 from ..paths import cache_root
 
 
@@ -40,7 +42,8 @@ def link_errors(hand, error: float, fine: float) -> dict[str, float]:
 def nlp_sphere_sets(hand, error: float = 0.002, fine: float = 0.0005) -> dict[str, SphereSet]:
     """Link -> sphere set for the NLP (see the module docstring); targets in metres."""
     urdf = hand.urdf_path.read_bytes()
-    key = hashlib.sha1(urdf + repr((error, fine, sorted(hand.link_geometries))).encode()).hexdigest()[:20]
+    key = repr((error, fine, sorted(hand.link_geometries), SOURCE_HASH)).encode()
+    key = hashlib.sha1(urdf + key).hexdigest()[:20]
     path = cache_root() / "spheres" / f"{hand.name}_{key}.npz"
     if path.is_file():
         try:

@@ -66,11 +66,12 @@ class SphereSet:
         return _spheres_sd(np.asarray(p, float).reshape(-1, 3), self.centers, self.radii)
 
 
-# keys the disk cache by the source of every module that determines the result (all but the
-# re-exports, the report and ``__main__``), sorted by file name and concatenated
+# keys the disk caches of sphere sets (this one, cxopt.nlp.spheres) by the source of every module
+# that determines the result (all but the re-exports, the report and ``__main__``), sorted by
+# file name and concatenated
 _SOURCE_FILES = sorted(p for p in Path(__file__).parent.glob("*.py")
                        if p.name not in {"__init__.py", "__main__.py", "cli.py"})
-_SOURCE_HASH = hashlib.sha1(b"".join(p.read_bytes() for p in _SOURCE_FILES)).hexdigest()[:12]
+SOURCE_HASH = hashlib.sha1(b"".join(p.read_bytes() for p in _SOURCE_FILES)).hexdigest()[:12]
 
 
 def cache_dir() -> Path:
@@ -79,7 +80,7 @@ def cache_dir() -> Path:
 
 
 def _disk_path(key, e_out, e_unc) -> Path:
-    h = hashlib.sha1(repr((_SOURCE_HASH, key, e_out, e_unc)).encode()).hexdigest()[:20]
+    h = hashlib.sha1(repr((SOURCE_HASH, key, e_out, e_unc)).encode()).hexdigest()[:20]
     return cache_dir() / f"{h}.npz"
 
 
