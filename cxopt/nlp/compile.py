@@ -4,8 +4,8 @@ With ``jit`` the derivative oracles Ipopt calls every iteration (objective gradi
 Jacobian, Lagrangian Hessian — exact derivatives by CasADi's AD) are generated as C, cut into
 files of straight-line parts (:mod:`cxopt.nlp.csplit`), compiled with the system C compiler
 (``$CC``, default gcc), the files in parallel, and loaded; the shared library is kept in a disk
-cache keyed by the source's hash (``<cache root>/nlp``, see :func:`cache_root`), so a second
-process skips the compilation. Any failure (no compiler, a compile error or timeout, oracles
+cache keyed by the source's hash (``<cache root>/nlp``, :func:`cxopt.paths.cache_root`), so a
+second process skips the compilation. Any failure (no compiler, a compile error or timeout, oracles
 too large to compile in reasonable time) falls back to CasADi's interpreted functions, recorded
 in :attr:`CompiledNLP.jit_error`.
 """
@@ -25,7 +25,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..paths import cache_root
+from .. import paths
 from . import csplit
 
 IPOPT_DEFAULTS = {"print_level": 0, "sb": "yes", "tol": 1e-8, "max_iter": 150,
@@ -47,7 +47,7 @@ def jit_default() -> bool:
 
 def cache_dir() -> Path:
     """Compiled NLP libraries: ``<cache root>/nlp`` (:func:`cxopt.paths.cache_root`)."""
-    return cache_root() / "nlp"
+    return paths.cache_dir("nlp")
 
 
 @dataclass

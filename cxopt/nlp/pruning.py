@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ..paths import cache_root
+from ..paths import cache_dir
 
 
 def sample_configurations(instance, n: int, seed: int = 0) -> np.ndarray:
@@ -93,7 +93,7 @@ class PairCache:
             h.update(np.ascontiguousarray(samples[lk]).tobytes())
             h.update(np.ascontiguousarray(radii[lk]).tobytes())
         h.update(Path(__file__).read_bytes())
-        self.path = cache_root() / "prune" / f"{h.hexdigest()[:20]}.json"
+        self.path = cache_dir("prune") / f"{h.hexdigest()[:20]}.json"
         self._pairs = self._load()
         self._added = False
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..hand.spheres import SphereSet, sphere_sets
 from ..hand.spheres.sets import SOURCE_HASH
-from ..paths import cache_root
+from ..paths import cache_dir
 
 
 def _capsule_like(hand, link: str) -> bool:
@@ -44,7 +44,7 @@ def nlp_sphere_sets(hand, error: float = 0.002, fine: float = 0.0005) -> dict[st
     urdf = hand.urdf_path.read_bytes()
     key = repr((error, fine, sorted(hand.link_geometries), SOURCE_HASH)).encode()
     key = hashlib.sha1(urdf + key).hexdigest()[:20]
-    path = cache_root() / "spheres" / f"{hand.name}_{key}.npz"
+    path = cache_dir("spheres") / f"{hand.name}_{key}.npz"
     if path.is_file():
         try:
             return _load(path, hand)

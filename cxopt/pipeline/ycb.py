@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import GeometryError, InputError
-from ..paths import cache_root
+from ..paths import cache_dir
 from .bench import bench, to_markdown
 
 INSTANCE = """name = {instance}
@@ -85,7 +85,7 @@ def main(argv=None) -> int:
     if not files or missing:
         print(f"cxopt: {missing[0] if missing else d}: no YCB mesh there (--dir)", file=sys.stderr)
         return 2
-    out_dir = cache_root() / "ycb"
+    out_dir = cache_dir("ycb")
     try:
         paths = [str(ycb_instance(f, out_dir)) for f in files]
         rows = bench(paths, a.starts, a.seed)
