@@ -86,8 +86,8 @@ class _Sphere(_Prim):
         return self.r * pl / np.maximum(np.linalg.norm(pl, axis=1, keepdims=True), 1e-15)
 
 
-class _Capsule(_Prim):
-    kind = "capsule"
+class _Axial(_Prim):
+    """A primitive of radius ``r`` [m] and half-length ``half`` [m] along its local z."""
 
     def __init__(self, R, t, r, half):
         super().__init__(R, t)
@@ -95,6 +95,10 @@ class _Capsule(_Prim):
 
     def params(self):
         return [self.r, self.half]
+
+
+class _Capsule(_Axial):
+    kind = "capsule"
 
     def sd_local(self, pl):
         z = np.clip(pl[:, 2], -self.half, self.half)
@@ -171,15 +175,8 @@ class _Box(_Prim):
         return np.vstack(pts), np.vstack(nrm)
 
 
-class _Cylinder(_Prim):
+class _Cylinder(_Axial):
     kind = "cylinder"
-
-    def __init__(self, R, t, r, half):
-        super().__init__(R, t)
-        self.r, self.half = float(r), float(half)
-
-    def params(self):
-        return [self.r, self.half]
 
     def sd_local(self, pl):
         d = np.stack([np.linalg.norm(pl[:, :2], axis=1) - self.r, np.abs(pl[:, 2]) - self.half], axis=1)
