@@ -143,6 +143,26 @@ def test_cli_solve_bad_input(argv, capsys):
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
 
 
+def test_cli_solve_attempt_table_keeps_reasons_apart():
+    """A start rejected for several reasons shows the first in the attempt table (the table
+    stays narrow) and all of them, wrapped, below it."""
+    from types import SimpleNamespace as NS
+
+    from cxopt.cli.solve import _attempt_rows, _reasons
+
+    reasons = ["Ipopt: Maximum_Iterations_Exceeded", "penetration 2.26 mm > 1 mm (thumb_medial in ball)",
+               "no force closure (q1_forces = 0)", "active contact index_proximal is 11.25 mm from ball"]
+    report = NS(attempts=[NS(index=0, status="Solve_Succeeded", iterations=11, time=0.02, verified=True,
+                             quality=0.27, reasons=[]),
+                          NS(index=5, status="Maximum_Iterations_Exceeded", iterations=250, time=0.5,
+                             verified=False, quality=0.0, reasons=reasons)])
+    rows = _attempt_rows(report)
+    assert rows[0][-1] == "-" and rows[1][-1] == reasons[0] + " (+3 more)"
+    text = _reasons(report, width=60)
+    assert text.startswith("start 5: ") and all(len(line) <= 60 for line in text.splitlines())
+    assert " ".join(text.split()) == "start 5: " + "; ".join(reasons)
+
+
 def test_refinement_only_for_faults_of_off_surface_contacts(paper):
     """The exact-distance refinement runs when Ipopt converged (or hit its iteration limit) and
     every verifier fault follows from active contacts beyond the contact tolerance (their

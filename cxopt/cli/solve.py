@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import textwrap
 
 from ..grasp import write_grasps
 from ..instance import load_instance
@@ -28,8 +29,21 @@ def register(sub):
 
 
 def _attempt_rows(report):
+    """One row per start; a rejected start shows its first reason (all of them follow the table)."""
+    def first(reasons):
+        return "-" if not reasons else reasons[0] + (f" (+{len(reasons) - 1} more)" if len(reasons) > 1 else "")
     return [[a.index, a.status, a.iterations, f"{a.time * 1e3:.1f}", "yes" if a.verified else "no",
-             f"{a.quality:.4f}", "; ".join(a.reasons) or "-"] for a in report.attempts]
+             f"{a.quality:.4f}", first(a.reasons)] for a in report.attempts]
+
+
+def _reasons(report, width: int = 100) -> str:
+    """Every reason of each start rejected for more than one, wrapped to ``width`` columns."""
+    out = []
+    for a in report.attempts:
+        if len(a.reasons) > 1:
+            out.append(textwrap.fill("; ".join(a.reasons), width, initial_indent=f"start {a.index}: ",
+                                     subsequent_indent="  ", break_on_hyphens=False))
+    return "\n".join(out)
 
 
 def run(args) -> int:
@@ -55,6 +69,9 @@ def run(args) -> int:
     print(f"instance {inst.name} (CX dim {inst.cx_dim}), formulation {report.formulation}, "
           f"{len(report.attempts)} starts{fewer}, seed {report.seed}")
     print(format_table(["start", "Ipopt status", "iter", "ms", "verified", "Q", "reasons"], _attempt_rows(report)))
+    details = _reasons(report)
+    if details:
+        print(details)
     t = report.timings
     print("time: " + ", ".join(f"{k.replace('_', ' ')} {v:.2f} s" for k, v in t.items()))
     if not report.grasps:
