@@ -19,11 +19,6 @@ _GRIDS: dict[str, np.ndarray] = {}  # in-memory cache of sampled grids, by conte
 _EPS = 1e-4  # [m] smoothing of the distance to the grid beyond it (0 on the grid)
 
 
-def cache_dir() -> Path:
-    """The on-disk grid cache: ``<cache root>/sdf`` (:func:`cxopt.paths.cache_root`)."""
-    return paths.cache_dir("sdf")
-
-
 def _load(path: Path, scale: np.ndarray, source: str):
     import trimesh
     if not path.is_file():
@@ -64,7 +59,8 @@ class TriangleMesh(Shape):
     grid, values)``; coefficients fitted with scipy, evaluated by ``ca.Function.bspline``).
     Beyond the grid: the spline at the nearest grid point plus the (smoothed) distance to it.
     The deviation is the interpolation error, largest at sharp creases (measured:
-    ``smooth_tolerance``). Grids are cached in memory and in :func:`cache_dir` (``.npz``).
+    ``smooth_tolerance``). Grids are cached in memory and in ``<cache root>/sdf`` (``.npz``;
+    :func:`cxopt.paths.cache_root`).
     """
 
     kind = "mesh"
@@ -177,7 +173,7 @@ class TriangleMesh(Shape):
         key = hashlib.sha1(self.vertices.tobytes() + self.faces.tobytes()
                            + np.concatenate(axes).tobytes()).hexdigest()
         values = _GRIDS.get(key)
-        file = cache_dir() / f"{key}.npz"
+        file = paths.cache_dir("sdf") / f"{key}.npz"
         if values is None and file.is_file():
             try:
                 with np.load(file) as z:

@@ -21,11 +21,6 @@ def hand_names() -> list[str]:
     return [*SHIPPED, "parametric_NxM"]
 
 
-def _cache_dir() -> Path:
-    """Generated hands: ``<cache root>/hands`` (:func:`cxopt.paths.cache_root`)."""
-    return paths.cache_dir("hands")
-
-
 def _parametric_spec(n_fingers: int, n_joints: int, source) -> Path:
     from .generator import parametric_hand, write_hand
 
@@ -35,7 +30,7 @@ def _parametric_spec(n_fingers: int, n_joints: int, source) -> Path:
     shipped = DATA / name / f"{name}.toml"
     if shipped.is_file():
         return shipped
-    return write_hand(parametric_hand(n_fingers, n_joints), _cache_dir() / name)
+    return write_hand(parametric_hand(n_fingers, n_joints), paths.cache_dir("hands") / name)
 
 
 @lru_cache(maxsize=32)

@@ -37,6 +37,6 @@ from __future__ import annotations
 
 from .cli import main, report
 from .links import merge_capsules
-from .sets import SphereSet, cache_dir, sphere_set_error, sphere_sets
+from .sets import SphereSet, sphere_set_error, sphere_sets
 
-__all__ = ["SphereSet", "cache_dir", "main", "merge_capsules", "report", "sphere_set_error", "sphere_sets"]
+__all__ = ["SphereSet", "main", "merge_capsules", "report", "sphere_set_error", "sphere_sets"]

@@ -1,7 +1,7 @@
 """Sphere sets per link: :class:`SphereSet`, :func:`sphere_sets`, :func:`sphere_set_error`.
 
 :func:`sphere_sets` builds each link's set (:mod:`.cover`) and measures its error
-(:mod:`.sampling`), cached in memory per process and on disk under :func:`cache_dir` (keyed by
+(:mod:`.sampling`), cached in memory per process and on disk in ``<cache root>/spheres`` (keyed by
 the link geometry, the targets [m] and the source of the modules that determine the result).
 Centres shape=(k, 3) [m] in the link's body frame, radii shape=(k,) [m].
 """
@@ -74,14 +74,9 @@ _SOURCE_FILES = sorted(p for p in Path(__file__).parent.glob("*.py")
 SOURCE_HASH = hashlib.sha1(b"".join(p.read_bytes() for p in _SOURCE_FILES)).hexdigest()[:12]
 
 
-def cache_dir() -> Path:
-    """Where sphere sets are cached: ``<cache root>/spheres`` (:func:`cxopt.paths.cache_root`)."""
-    return paths.cache_dir("spheres")
-
-
 def _disk_path(key, e_out, e_unc) -> Path:
     h = hashlib.sha1(repr((SOURCE_HASH, key, e_out, e_unc)).encode()).hexdigest()[:20]
-    return cache_dir() / f"{h}.npz"
+    return paths.cache_dir("spheres") / f"{h}.npz"
 
 
 def _disk_load(path: Path):
@@ -139,9 +134,9 @@ def sphere_sets(model, geom_model, max_error: float = 0.002, max_outside: float 
             ``max_error``; 0 gives spheres inside the shape, touching it where they can).
         links: restrict to these links.
         measure: fill ``outside``/``uncovered`` by :func:`sphere_set_error`'s sampling.
-        cache: also cache on disk (:func:`cache_dir`; keyed by the link geometry, the targets and
-            the source of this package's modules that determine the result). Results are always
-            cached in memory per process.
+        cache: also cache on disk (``<cache root>/spheres``; keyed by the link geometry, the targets
+            and the source of this package's modules that determine the result). Results are
+            always cached in memory per process.
 
     Construction takes up to ~2 s for a big box link (e.g. a palm), milliseconds for capsules.
     """
