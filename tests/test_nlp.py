@@ -209,13 +209,21 @@ def test_a_failed_solve_is_retried_once_and_reported(paper_nlp):
     assert res.iterations == sum(p["iterations"] for p in res.phases) == 2
 
 
-def test_offsets_shift_active_contact_rows_only(paper_nlp):
-    res = paper_nlp.solve(START, offsets={("thumb_proximal", "ball"): -5e-4, ("middle_distal", "ball"): 1e-3})
+def test_offsets_shift_distance_rows(paper_nlp):
+    """δ shifts a link's distance row by −δ: an active contact is held at −δ, another link kept
+    at ≥ lb − δ; a constant row (a link frozen away from the ball) has nothing to shift."""
+    off = {("thumb_proximal", "ball"): -5e-4, ("thumb_medial", "ball"): -6e-4, ("middle_distal", "ball"): 1e-3}
+    res = paper_nlp.solve(START, offsets=off)
     assert res.success
     d = {c.link: c.distance for c in res.contacts}
     assert d["thumb_proximal"] == pytest.approx(5e-4, abs=1e-7)      # held at −δ
     assert abs(d["index_distal"]) < 1e-7                              # not offset
-    assert "middle_distal" not in d                                   # not active: ignored
+    assert res.link_distances["index_distal", "ball"] == pytest.approx(d["index_distal"], abs=1e-8)
+    assert res.link_distances["thumb_medial", "ball"] >= 6e-4 - 1e-8
+    assert paper_nlp.payload_row("middle_distal", "ball") is None     # constant: ignored
+    assert ("middle_distal", "ball") not in res.link_distances
+    # with the thumb's proximal contact on the ball its medial link cannot keep 3 mm away
+    assert not paper_nlp.solve(START, offsets={("thumb_medial", "ball"): -3e-3}).success
     with pytest.raises(InputError, match="no payload 'cube'"):
         paper_nlp.solve(START, offsets={("thumb_proximal", "cube"): 1e-3})
 

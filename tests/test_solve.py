@@ -163,11 +163,11 @@ def test_cli_solve_attempt_table_keeps_reasons_apart():
     assert " ".join(text.split()) == "start 5: " + "; ".join(reasons)
 
 
-def test_refinement_only_for_faults_of_off_surface_contacts(paper):
+def test_refinement_only_for_faults_of_the_sphere_sets(paper):
     """The exact-distance refinement runs when Ipopt converged (or hit its iteration limit) and
     every verifier fault follows from active contacts beyond the contact tolerance (their
-    quality and penetration), never for another fault, another Ipopt failure or a contact
-    within the tolerance."""
+    quality and penetration) or from links deeper than the tolerance that have a distance row,
+    never for another fault, another Ipopt failure or a contact within the tolerance."""
     from types import SimpleNamespace as NS
 
     from cxopt.pipeline.run import Pipeline
@@ -183,7 +183,37 @@ def test_refinement_only_for_faults_of_off_surface_contacts(paper):
                                far)
     assert not pipe._refinable(ok, NS(kinds=["quality"], penetrating=[]), {("index_distal", "ball"): 0.5e-3})
     assert not pipe._refinable(ok, NS(kinds=["self_collision"], penetrating=[]), far)
-    assert not pipe._refinable(ok, NS(kinds=["penetration"], penetrating=[NS(link="thumb_distal", payload=0)]), far)
+    # a link deeper than the tolerance that is no active contact: held by its own distance row
+    thumb = NS(link="thumb_distal", payload=0)
+    assert pipe._refinable(ok, NS(kinds=["penetration"], penetrating=[thumb]), far)
+    assert pipe._refinable(ok, NS(kinds=["penetration"], penetrating=[thumb]), {})
+    assert not pipe._refinable(ok, NS(kinds=["quality", "penetration"], penetrating=[thumb]), {})
+    # ... but a link without one (frozen away from the ball: a constant row) is not
+    assert not pipe._refinable(ok, NS(kinds=["penetration"], penetrating=[NS(link="ring_distal", payload=0)]), {})
+
+
+def test_refinement_offsets_hold_penetrating_links(paper):
+    """Offsets: exact − smooth for every active contact; for a penetrating (or earlier held)
+    link that is no active contact the same difference, never positive (its row is never
+    loosened); links without a distance row are left out."""
+    from types import SimpleNamespace as NS
+
+    from cxopt.configuration import Configuration
+    from cxopt.pipeline.run import Pipeline
+
+    pipe = Pipeline(paper, "optimal", 1, 0)
+    res = pipe.nlp.solve(pipe.space.point(pipe.starts[0].x), contacts=pipe.starts[0].contacts)
+    cfg, ver, reasons, exact = pipe._check(res)
+    fake = NS(penetrating=[NS(link="thumb_medial", payload=0), NS(link="ring_distal", payload=0)])
+    off = pipe._offsets(res, cfg, fake, exact, {("index_medial", "ball"): -1e-3})
+    for c in res.contacts:
+        assert off[(c.link, "ball")] == exact[(c.link, "ball")] - c.distance
+    for link in ("thumb_medial", "index_medial"):
+        if (link, "ball") in exact:
+            continue
+        d = pipe.verifier.finder.link_distance(Configuration(paper, res.q, res.poses), link, 0).distance
+        assert off[(link, "ball")] == min(d - res.link_distances[link, "ball"], 0.0)
+    assert ("ring_distal", "ball") not in off
 
 
 def test_refinement_rounds_are_bounded(paper):

@@ -45,6 +45,9 @@ class NLPResult:
         residuals: max bound violation per named block, plus ``"q_lim"`` (variable bounds).
         phases: per Ipopt run (``"complementarity"``, ``"fixed"``), its status, iterations, time.
         stats: raw ``solver.stats()`` of the last run.
+        link_distances: (link, payload name) -> the smooth signed distance [m] of its distance
+            row at the solution, for every link with a (non-constant) row; empty when Ipopt did
+            not run.
     """
 
     success: bool
@@ -63,6 +66,7 @@ class NLPResult:
     phases: list[dict] = field(default_factory=list)
     stats: dict = field(default_factory=dict)
     sigma: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    link_distances: dict[tuple[str, str], float] = field(default_factory=dict)
 
     @property
     def max_residual(self) -> float:

@@ -283,8 +283,9 @@ class NLP:
         ``"complementarity"`` only the first. A fixed-contact solve that fails in Ipopt is tried
         once more from the same start with the formulation's ``ipopt_retry`` options (both runs
         are in ``phases``; iterations and wall time count both). ``offsets``: (link, payload
-        name) -> δ [m] for active contacts: their smooth distance row is held at −δ instead of 0
-        (δ = exact − smooth distance at an earlier solution corrects the sphere sets' error).
+        name) -> δ [m]: that link's smooth distance row has its bounds shifted by −δ, so an
+        active contact is held at −δ instead of 0 and another link kept at ≥ lb − δ (δ = exact −
+        smooth distance at an earlier solution corrects the sphere sets' error there).
         """
         t0 = time.perf_counter()
         active = self.contacts if contacts is None else contact_set(self.instance, contacts)
@@ -325,24 +326,30 @@ class NLP:
         return self._run(self._solver({**retry, **(options or {})}), x, z0, ref, st, t0, phases)
 
     def _offset(self, st: _Setting, offsets: dict | None) -> _Setting:
-        """``st`` with the distance rows of the contacts in ``offsets`` held at −δ."""
+        """``st`` with the distance row of each (link, payload) in ``offsets`` shifted by −δ."""
         if not offsets:
             return st
         lbg, ubg = st.lbg.copy(), st.ubg.copy()
-        names = [p.name for p in self.instance.payloads]
         for (link, payload), delta in offsets.items():
-            if payload not in names:
-                raise InputError(None, "offsets", f"no payload {payload!r}; payloads: {', '.join(names)}")
-            where = self.problem.payload_rows.get((link, names.index(payload)))
-            if where is None or where[0] not in self.layout.blocks:
-                continue
-            try:
-                row = self.layout.blocks[where[0]].row(where[1])
-            except ValueError:          # a constant row
-                continue
-            if lbg[row] == ubg[row] == 0.0:  # active contacts only
-                lbg[row] = ubg[row] = -float(delta)
+            row = self.payload_row(link, payload)
+            if row is not None:
+                lbg[row] -= float(delta)
+                ubg[row] -= float(delta)   # ∞ stays ∞
         return _Setting(st.lbx, st.ubx, lbg, ubg, st.p, st.binding, st.free, st.infeasible)
+
+    def payload_row(self, link: str, payload: str) -> int | None:
+        """Row of the smooth distance of ``link`` to payload ``payload`` (by name); None when
+        the link has no such row or it is a constant (a link that cannot move near it)."""
+        names = [p.name for p in self.instance.payloads]
+        if payload not in names:
+            raise InputError(None, "payload", f"no payload {payload!r}; payloads: {', '.join(names)}")
+        where = self.problem.payload_rows.get((link, names.index(payload)))
+        if where is None or where[0] not in self.layout.blocks:
+            return None
+        try:
+            return self.layout.blocks[where[0]].row(where[1])
+        except ValueError:          # a constant row
+            return None
 
     def _variant_for(self, active: frozenset) -> "NLP | None":
         """The programme with enough slots for ``active``, when this one has too few (else None)."""
@@ -456,7 +463,20 @@ class NLP:
                          q1_lower_bound=np.array([certified_q1(v, wc[j], sur.d) for j, v in enumerate(s)]),
                          sigma=np.array([sigma_value(v, wc[j], sur.d) for j, v in enumerate(s)]),
                          contacts=self._contacts(z, x, st), iterations=sum(ph["iterations"] for ph in phases),
-                         wall_time=time.perf_counter() - t0, residuals=residuals, phases=list(phases), stats=stats)
+                         wall_time=time.perf_counter() - t0, residuals=residuals, phases=list(phases), stats=stats,
+                         link_distances=self._link_distances(g))
+
+    def _link_distances(self, g) -> dict[tuple[str, str], float]:
+        """(link, payload name) -> row value [m] of each non-constant distance row of ``g``."""
+        if g is None:
+            return {}
+        names = [p.name for p in self.instance.payloads]
+        out = {}
+        for (link, j) in self.problem.payload_rows:
+            row = self.payload_row(link, names[j])
+            if row is not None:
+                out[(link, names[j])] = float(g[row])
+        return out
 
     def _contacts(self, z, x, st: _Setting) -> list[ContactResult]:
         """The contacts carried by used slots; when the solver chooses, only those within the

@@ -9,10 +9,11 @@ self-collision, obstacles, penetration ≤ tolerance, contacts on contact links,
 exact Q > 0 and ≥ Q_min), whose NLP-active contacts are not within the contact tolerance of the
 surface, or that repeats a grasp already returned. A solution (converged, or at Ipopt's
 iteration limit) whose faults all come from active contacts off the exact surface by more than
-the tolerance (sphere sets approximate box-like links to 2 mm; exact Q then misses such a
-contact, and one too deep penetrates) is solved again from itself with each such contact's
-distance row held at −(exact − smooth) (:meth:`cxopt.nlp.solve.NLP.solve` ``offsets``), then
-verified again, at most ``REFINE_ROUNDS`` times. :class:`Pipeline` solves one start at a time
+the tolerance or from links deeper in a payload than the tolerance (sphere sets approximate
+box-like links to 2 mm; exact Q then misses such a contact, and one too deep penetrates) is
+solved again from itself with those links' distance rows shifted by −(exact − smooth)
+(:meth:`cxopt.nlp.solve.NLP.solve` ``offsets``), then verified again, at most ``REFINE_ROUNDS``
+times. :class:`Pipeline` solves one start at a time
 (what ``cxopt batch`` distributes); :func:`run` loops over the starts and removes duplicates.
 """
 
@@ -140,44 +141,59 @@ class Pipeline:
         return cfg, ver, reasons, exact
 
     def _refinable(self, res, ver, exact: dict) -> bool:
-        """Ipopt converged (or ran out of iterations) and every fault follows from active
-        contacts off the exact surface: at least one such contact, and the verifier's other
-        faults are at most the quality (the exact measure does not see a contact beyond the
-        tolerance) and the penetration of those same contacts. The refined solve is verified
-        like any other (its own Ipopt status included)."""
+        """Ipopt converged (or ran out of iterations) and every fault follows from the sphere
+        sets' error, which a shifted distance row corrects: active contacts off the exact
+        surface (then the quality may fail too: the exact measure does not see a contact beyond
+        the tolerance) and links deeper in a payload than the tolerance, each with a distance
+        row of its own. The refined solve is verified like any other (its own Ipopt status
+        included)."""
         inst = self.instance
         gaps = {key for key, d in exact.items() if abs(d) > inst.thresholds.contact_tolerance}
         deep = {(d.link, inst.payloads[d.payload].name) for d in ver.penetrating}
         converged = bool(res.success) or res.status == "Maximum_Iterations_Exceeded"
-        return (converged and bool(gaps) and all(k in ("quality", "penetration") for k in ver.kinds)
-                and deep <= gaps)
+        allowed = ("quality", "penetration") if gaps else ("penetration",)
+        return (converged and bool(gaps | deep) and all(k in allowed for k in ver.kinds)
+                and all(key in gaps or self.nlp.payload_row(*key) is not None for key in deep))
+
+    def _offsets(self, res, cfg, ver, exact: dict, held: dict) -> dict:
+        """(link, payload name) -> δ = exact − smooth distance [m] at ``res``, for every active
+        contact, and for each link that penetrates (or was held before; never loosened: δ ≤ 0)."""
+        names = [p.name for p in self.instance.payloads]
+        offsets = {(c.link, c.payload): exact[(c.link, c.payload)] - c.distance for c in res.contacts}
+        others = set(held) | {(d.link, names[d.payload]) for d in ver.penetrating}
+        for link, payload in sorted(others - set(offsets)):
+            smooth = res.link_distances.get((link, payload))
+            if smooth is not None:
+                d = self.verifier.finder.link_distance(cfg, link, names.index(payload)).distance
+                offsets[(link, payload)] = min(d - smooth, 0.0)
+        return offsets
 
     def attempt(self, i: int) -> Attempt:
         """Solve start ``i`` (0 ≤ i < len(starts)) and verify the result on exact geometry. A
-        solution whose faults all follow from active contacts off the exact surface (the
-        sphere sets' error; :meth:`_refinable`) is solved again with each such distance row
-        shifted by exact − smooth, and verified again; at most :data:`REFINE_ROUNDS` times (a
-        contact that moves meets another part of the sphere set)."""
+        solution whose faults all follow from the sphere sets' error (:meth:`_refinable`) is
+        solved again with the distance rows of the active contacts and of the penetrating links
+        shifted by exact − smooth (:meth:`_offsets`), and verified again; at most
+        :data:`REFINE_ROUNDS` times (a contact that moves meets another part of the sphere set)."""
         inst, w = self.instance, self.starts[i]
         res = self.nlp.solve(self.space.point(w.x), contacts=w.contacts)
         t0 = time.perf_counter()
         cfg, ver, reasons, exact = self._check(res)
-        solve_time, iterations, refined = res.wall_time, res.iterations, None
+        solve_time, iterations, offsets = res.wall_time, res.iterations, {}
         rounds = 0
         while rounds < REFINE_ROUNDS and self._refinable(res, ver, exact):
-            # exact − smooth at this solution (a moved contact sees another sphere-set error)
-            offsets = {(c.link, c.payload): exact[(c.link, c.payload)] - c.distance for c in res.contacts}
+            offsets = self._offsets(res, cfg, ver, exact, offsets)
             t1 = time.perf_counter()
             again = self.nlp.solve(res, REFINE_OPTIONS, contacts=w.contacts, offsets=offsets)
             t0 += time.perf_counter() - t1            # verify_time: checks and loads, not this solve
             solve_time, iterations = solve_time + again.wall_time, iterations + again.iterations
-            refined = {k[0]: round(v * 1e3, 4) for k, v in offsets.items()}
             res, rounds = again, rounds + 1
             cfg, ver, reasons, exact = self._check(res)
+        one = len(inst.payloads) == 1
+        refined = {(lk if one else f"{lk}|{pl}"): round(v * 1e3, 4) for (lk, pl), v in offsets.items()}
         solver = {"method": "nlp", "formulation": self.nlp.formulation.name, "status": res.status,
                   "success": bool(res.success), "iterations": int(iterations), "time": float(solve_time),
                   "seed": self.seed, "start": i, "objective": float(res.objective),
-                  **({"refined_offsets_mm": refined, "refinements": rounds} if refined is not None else {}),
+                  **({"refined_offsets_mm": refined, "refinements": rounds} if rounds else {}),
                   "residuals": {k: float(v) for k, v in res.residuals.items()},
                   "active_contacts": [c.link for c in res.contacts],
                   "coordinates": self.space.names,
