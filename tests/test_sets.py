@@ -104,6 +104,24 @@ def test_grouped_distances_equal_single_link_queries(paper):
     assert [d.link for d in near] == [d.link for d in every if d.distance <= cut]
 
 
+@pytest.mark.parametrize("name", ["allegro_box", "allegro_cylinder"])
+def test_distances_do_not_depend_on_earlier_queries(name):
+    """A configuration's distances and witness points are the same whatever was queried before
+    (coal's GJK, as Pinocchio sets it up, starts from each pair's previous result: box contacts'
+    witness points then moved by millimetres)."""
+    inst = load_instance(name)
+    rng = np.random.default_rng(0)
+    lo, hi = inst.hand.model.lowerPositionLimit, inst.hand.model.upperPositionLimit
+    poses = [(p.position, p.quaternion) for p in inst.payloads]
+    cfgs = [Configuration(inst, lo + (hi - lo) * rng.random(len(lo)), poses) for _ in range(6)]
+    used = ContactFinder(inst)
+    again = [used.distances(c) for c in cfgs]
+    for cfg, later in zip(cfgs, again):
+        for d, e in zip(ContactFinder(inst).distances(cfg), later, strict=True):
+            assert (d.link, d.distance) == (e.link, e.distance)
+            assert np.array_equal(d.point, e.point) and np.array_equal(d.hand_point, e.hand_point)
+
+
 def test_rotation_vector_composition_matches_scipy():
     from scipy.spatial.transform import Rotation
 

@@ -9,6 +9,7 @@ belongs to no finger). Only links with collision geometry appear. A set reads a 
 
 from __future__ import annotations
 
+import warnings
 from functools import lru_cache
 from typing import TYPE_CHECKING
 
@@ -85,6 +86,7 @@ class PairSet:
         for a, b in self.pairs:
             self.model.addCollisionPair(pin.CollisionPair(int(a), self._gid(b)))
         self.data = self.model.createData()
+        _fresh_gjk(self.data)
         self.n = len(self.pairs)
 
     def _gid(self, b) -> int:
@@ -147,3 +149,15 @@ def joint_coords(space, joints: list[str]) -> list[int]:
     """CX coordinates of the given joints (free ones only)."""
     js = set(joints)
     return [k for k, c in enumerate(space.coordinates) if c.kind == "joint" and c.name in js]
+
+
+def _fresh_gjk(data) -> None:
+    """Every query of ``data`` (a ``pin.GeometryData``) starts GJK from coal's default guess.
+    Pinocchio enables coal's cached guess (each pair's last result), with which witness points
+    on flat or line contacts, and with them exact Q, depended on what was checked before (Q1 up
+    to 1e-3 apart for one grasp checked in another order)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)   # coal 3: superseded by gjk_initial_guess
+        for req in list(data.distanceRequests) + list(data.collisionRequests):
+            req.enable_cached_gjk_guess = False
+
