@@ -6,7 +6,8 @@ import math
 
 import numpy as np
 import pytest
-from scipy.optimize import minimize
+from proxsuite import proxqp
+from scipy.optimize import linprog, minimize
 
 from cxopt.errors import InputError
 from cxopt.quality import (
@@ -106,13 +107,45 @@ def test_infeasible_gravity_on_frictionless_equator_grasp():
     p, n, c = three_finger_sphere(latitude=0.0)
     res = solve_loads(p, n, 0.0, c, gravity_wrench(1.0))
     assert not res.feasible and res.status == "LP_INFEASIBLE"
+    # without the pre-check ProxQP fails first, then the LP decides
     res = solve_loads(p, n, 0.0, c, gravity_wrench(1.0), lp_check=False, max_iter=200)
-    assert not res.feasible and res.status.startswith("PROXQP_") and res.status != "PROXQP_SOLVED"
+    assert not res.feasible and res.status == "LP_INFEASIBLE"
     res = solve_loads(p, n, 0.05, c, gravity_wrench(1.0))
     assert res.feasible
     assert np.allclose(res.forces @ np.array([0, 0, 1.0]), 9.81 / 3, atol=1e-6)
     # t1 = world z here (fallback basis), so the vertical is a cone edge: f_n = (m g / 3) / mu
     assert np.allclose(np.einsum("ij,ij->i", res.forces, n), 9.81 / 3 / 0.05, rtol=1e-5)
+
+
+def test_feasible_loads_that_need_large_forces_are_found():
+    """Two pairs of nearly coincident contacts on a 3 cm ball (a grasp of the paper instance:
+    the thumb's and the index's two phalanges touch it at their joints) hold its weight only
+    with forces of hundreds of newtons. ProxQP on the unscaled QP calls it primal infeasible;
+    scaled by the LP's forces it finds the least-squares forces, no larger than the LP's."""
+    p = np.array([[0.00626, 0.00747, -0.02837], [0.00626, 0.00747, -0.02837],
+                  [-0.0261, 0.0, 0.01479], [-0.02602, 0.0, 0.01493]])
+    n = np.array([[-0.20882, -0.24911, 0.94569], [-0.20882, -0.24911, 0.94569],
+                  [0.86998, 0.0, -0.49309], [0.86743, 0.0, -0.49755]])
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    c, w = np.zeros(3), np.array([0.981, 0.0, 0.0, 0.0, 0.0, 0.0])
+    G, A = grasp_matrix(p, c), friction_cone_facets(p, n, 0.5, c, n_edges=8)
+    C = np.zeros((36, 12))
+    for i in range(4):
+        C[9 * i:9 * i + 9, 3 * i:3 * i + 3] = np.vstack([A[i], n[i]])
+    lo = np.tile(np.r_[np.zeros(8), 0.1], 4)
+    lp = linprog(np.zeros(12), A_ub=-C, b_ub=-lo, A_eq=G, b_eq=-w, bounds=[(None, None)] * 12, method="highs")
+    assert lp.status == 0                                                    # feasible
+    qp = proxqp.dense.QP(12, 6, 36)
+    qp.settings.eps_abs, qp.settings.eps_rel, qp.settings.verbose = 1e-9, 0.0, False
+    qp.init(2.0 * np.eye(12), np.zeros(12), G, -w, C, lo, np.full(36, np.inf))
+    qp.solve()
+    assert qp.results.info.status.name != "PROXQP_SOLVED"                   # what it got wrong
+    for lp_check in (True, False):
+        res = solve_loads(p, n, 0.5, c, w, f_min=0.1, lp_check=lp_check)
+        assert res.feasible and res.status == "PROXQP_SOLVED", res.status
+        assert np.linalg.norm(G @ res.forces.ravel() + w) <= 1e-6
+        check_in_cones(res, p, n, 0.5, c, f_min=0.1)
+        assert 100.0 < np.linalg.norm(res.forces) <= np.linalg.norm(lp.x) + 1e-6
 
 
 def test_matches_slsqp():

@@ -46,14 +46,15 @@ class LoadResult:
     """Outcome of :func:`solve_loads`.
 
     Attributes:
-        feasible: ProxQP solved it and the solution meets equilibrium and the constraints to
-            ``tol``.
+        feasible: the returned forces meet equilibrium and the constraints to ``tol``.
         forces: contact forces on the object, shape=(N, 3) [N] (the solver's last iterate if
             infeasible).
         residual: equilibrium error ``|G f + w_ext|`` (2-norm, force [N] and torque [N m] mixed).
         status: ProxQP status name (``"PROXQP_SOLVED"``, ``"PROXQP_PRIMAL_INFEASIBLE"``,
-            ``"PROXQP_MAX_ITER_REACHED"``, ...); ``"LP_INFEASIBLE"`` when the HiGHS phase-1 LP
-            proved infeasibility first (ProxQP not run); ``"NO_CONTACTS"`` for N = 0.
+            ``"PROXQP_MAX_ITER_REACHED"``, ...); ``"LP_INFEASIBLE"`` when the HiGHS LP proved
+            infeasibility (ProxQP not run); ``"LP_SOLUTION (<ProxQP status>)"`` when the LP
+            found forces but ProxQP did not reach the least-squares ones (``forces`` are then
+            the LP's, checked like ProxQP's); ``"NO_CONTACTS"`` for N = 0.
         iterations: ProxQP iterations.
         solve_time: ProxQP setup + solve time [s].
         cone_violation: largest violation of the cone / minimum-force inequalities [N] (0 if met).
@@ -131,9 +132,12 @@ def solve_loads(
         tol: feasibility tolerance, relative to ``max(1, |w_ext|)`` for equilibrium and to
             ``max(1, max|f|)`` for the inequalities.
         eps_abs, max_iter: ProxQP settings (max_iter counts outer iterations).
-        lp_check: first decide feasibility with a HiGHS phase-1 LP (~1 ms); if infeasible, return
-            at once with status ``"LP_INFEASIBLE"``. ProxQP alone may spend 10^5 inner
-            iterations (seconds) on an infeasible problem before giving up.
+        lp_check: first decide feasibility with a HiGHS LP (least total normal force, ~1 ms);
+            if infeasible, return at once with status ``"LP_INFEASIBLE"``, else solve the QP
+            scaled by the LP's largest force (ProxQP alone may spend 10^5 inner iterations on an
+            infeasible problem, and calls feasible problems that need large forces infeasible).
+            ``False`` (the caller knows the wrench is resistible): ProxQP first, unscaled; the
+            LP and the scaled QP only if it fails.
     """
     p, n, c = _check_contacts(points, normals, center)
     mu = _check_mu(mu)
@@ -157,28 +161,49 @@ def solve_loads(
         rows = slice(i * (m + 1), (i + 1) * (m + 1))
         C[rows, 3 * i : 3 * i + 3] = np.vstack([facets[i], n[i]])
         lo[(i + 1) * (m + 1) - 1] = f_min
-    up = np.full_like(lo, np.inf)
+    first = None
+    if not lp_check:   # the caller knows it is feasible: the QP as it is, the LP only if it fails
+        first = _least_squares(G, C, lo, w, 1.0, eps_abs, max_iter, tol)
+        if first.feasible:
+            return first
+    # the least total normal force: feasibility, and the scale of the forces it takes
+    lp = linprog(
+        n.ravel(), A_ub=-C, b_ub=-lo, A_eq=G, b_eq=-w,
+        bounds=[(None, None)] * (3 * N), method="highs",
+    )
+    if lp.status == 2:  # proven infeasible
+        return LoadResult(False, np.zeros((N, 3)), wn, "LP_INFEASIBLE", 0, 0.0)
+    if lp.status != 0:  # HiGHS undecided (numerics, limits): ProxQP decides alone
+        return first or _least_squares(G, C, lo, w, 1.0, eps_abs, max_iter, tol)
+    scale = max(1.0, float(np.max(np.abs(lp.x))))
+    res = first if first is not None and scale == 1.0 else _least_squares(G, C, lo, w, scale, eps_abs, max_iter, tol)
+    if res.feasible:
+        return res
+    # feasible, but ProxQP did not reach the least-squares forces: HiGHS's forces, checked
+    x = np.asarray(lp.x, dtype=float)
+    residual = float(np.linalg.norm(G @ x + w))
+    viol = float(max(0.0, np.max(lo - C @ x)))
+    ok = residual <= tol * max(1.0, wn) and viol <= tol * max(1.0, float(np.max(np.abs(x))))
+    return LoadResult(bool(ok), x.reshape(N, 3), residual, f"LP_SOLUTION ({res.status})", res.iterations,
+                      res.solve_time, viol)
 
-    if lp_check:
-        lp = linprog(
-            np.zeros(3 * N), A_ub=-C, b_ub=-lo, A_eq=G, b_eq=-w,
-            bounds=[(None, None)] * (3 * N), method="highs",
-        )
-        if lp.status == 2:  # proven infeasible
-            return LoadResult(False, np.zeros((N, 3)), wn, "LP_INFEASIBLE", 0, 0.0)
 
-    qp = proxqp.dense.QP(3 * N, 6, len(lo))
+def _least_squares(G, C, lo, w, scale, eps_abs, max_iter, tol) -> LoadResult:
+    """ProxQP on min |f|² s.t. G f = −w, C f ≥ lo, solved for f / ``scale`` (forces of order
+    one: ProxQP's infeasibility test misfires on forces of hundreds of N)."""
+    n3 = G.shape[1]
+    qp = proxqp.dense.QP(n3, 6, len(lo))
     qp.settings.eps_abs = eps_abs
     qp.settings.eps_rel = 0.0
     qp.settings.max_iter = int(max_iter)
     qp.settings.compute_timings = True
     qp.settings.verbose = False
-    qp.init(2.0 * np.eye(3 * N), np.zeros(3 * N), G, -w, C, lo, up)
+    qp.init(2.0 * np.eye(n3), np.zeros(n3), G, -w / scale, C, lo / scale, np.full_like(lo, np.inf))
     qp.solve()
     res = qp.results
-    x = np.array(res.x, dtype=float)
+    x = np.array(res.x, dtype=float) * scale
     status = res.info.status.name
-
+    wn = float(np.linalg.norm(w))
     residual = float(np.linalg.norm(G @ x + w))
     viol = float(max(0.0, np.max(lo - C @ x)))
     fmax = float(np.max(np.abs(x))) if x.size else 0.0
@@ -189,7 +214,7 @@ def solve_loads(
     )
     return LoadResult(
         feasible=bool(feasible),
-        forces=x.reshape(N, 3),
+        forces=x.reshape(-1, 3),
         residual=residual,
         status=status,
         iterations=int(res.info.iter),
