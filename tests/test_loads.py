@@ -148,6 +148,19 @@ def test_feasible_loads_that_need_large_forces_are_found():
         assert 100.0 < np.linalg.norm(res.forces) <= np.linalg.norm(lp.x) + 1e-6
 
 
+def test_lp_forces_when_proxqp_stops_short():
+    """A feasible load whose QP ProxQP does not finish (one iteration allowed) is reported with
+    the LP's forces, checked like ProxQP's, not as unresistible."""
+    p, n, c = three_finger_sphere()
+    w = gravity_wrench(0.1)
+    res = solve_loads(p, n, 0.5, c, w, f_min=0.1, max_iter=1)
+    assert res.feasible and res.status == "LP_SOLUTION (PROXQP_MAX_ITER_REACHED)"
+    assert np.linalg.norm(grasp_matrix(p, c) @ res.forces.ravel() + w) <= 1e-6
+    check_in_cones(res, p, n, 0.5, c, f_min=0.1)
+    best = solve_loads(p, n, 0.5, c, w, f_min=0.1)
+    assert best.status == "PROXQP_SOLVED" and np.linalg.norm(best.forces) <= np.linalg.norm(res.forces) + 1e-9
+
+
 def test_matches_slsqp():
     p, n, c = three_finger_sphere(latitude=-0.3)
     p = p + np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.01], [0.005, 0.0, 0.0]])
