@@ -167,7 +167,8 @@ def test_refinement_only_for_faults_of_the_sphere_sets(paper):
     """The exact-distance refinement runs when Ipopt converged (or hit its iteration limit) and
     every verifier fault follows from active contacts beyond the contact tolerance (their
     quality and penetration) or from links deeper than the tolerance that have a distance row,
-    never for another fault, another Ipopt failure or a contact within the tolerance."""
+    or when Ipopt stopped at its limit at a point without faults; never for another fault,
+    another Ipopt failure or a contact within the tolerance."""
     from types import SimpleNamespace as NS
 
     from cxopt.pipeline.run import Pipeline
@@ -188,6 +189,11 @@ def test_refinement_only_for_faults_of_the_sphere_sets(paper):
     assert pipe._refinable(ok, NS(kinds=["penetration"], penetrating=[thumb]), far)
     assert pipe._refinable(ok, NS(kinds=["penetration"], penetrating=[thumb]), {})
     assert not pipe._refinable(ok, NS(kinds=["quality", "penetration"], penetrating=[thumb]), {})
+    # Ipopt at its iteration limit at a point that passes every exact check: polished once more
+    limit = NS(success=False, status="Maximum_Iterations_Exceeded")
+    assert pipe._refinable(limit, NS(kinds=[], penetrating=[]), {})
+    assert not pipe._refinable(ok, NS(kinds=[], penetrating=[]), {})                 # verified as it is
+    assert not pipe._refinable(limit, NS(kinds=["self_collision"], penetrating=[]), {})
     # ... but a link without one (frozen away from the ball: a constant row) is not
     assert not pipe._refinable(ok, NS(kinds=["penetration"], penetrating=[NS(link="ring_distal", payload=0)]), {})
 

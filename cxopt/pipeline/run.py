@@ -13,8 +13,9 @@ the tolerance or from links deeper in a payload than the tolerance (sphere sets 
 box-like links to 2 mm; exact Q then misses such a contact, and one too deep penetrates) is
 solved again from itself with those links' distance rows shifted by −(exact − smooth)
 (:meth:`cxopt.nlp.solve.NLP.solve` ``offsets``), then verified again, at most ``REFINE_ROUNDS``
-times. :class:`Pipeline` solves one start at a time
-(what ``cxopt batch`` distributes); :func:`run` loops over the starts and removes duplicates.
+times; so is a solution at Ipopt's iteration limit that has no fault on exact geometry.
+:class:`Pipeline` solves one start at a time (what ``cxopt batch`` distributes); :func:`run`
+loops over the starts and removes duplicates.
 """
 
 from __future__ import annotations
@@ -145,14 +146,16 @@ class Pipeline:
         sets' error, which a shifted distance row corrects: active contacts off the exact
         surface (then the quality may fail too: the exact measure does not see a contact beyond
         the tolerance) and links deeper in a payload than the tolerance, each with a distance
-        row of its own. The refined solve is verified like any other (its own Ipopt status
-        included)."""
+        row of its own; or Ipopt ran out of iterations at a point without any fault on exact
+        geometry (solved once more from there). The refined solve is verified like any other
+        (its own Ipopt status included)."""
         inst = self.instance
         gaps = {key for key, d in exact.items() if abs(d) > inst.thresholds.contact_tolerance}
         deep = {(d.link, inst.payloads[d.payload].name) for d in ver.penetrating}
         converged = bool(res.success) or res.status == "Maximum_Iterations_Exceeded"
         allowed = ("quality", "penetration") if gaps else ("penetration",)
-        return (converged and bool(gaps | deep) and all(k in allowed for k in ver.kinds)
+        stalled = res.status == "Maximum_Iterations_Exceeded" and not ver.kinds
+        return (converged and (bool(gaps | deep) or stalled) and all(k in allowed for k in ver.kinds)
                 and all(key in gaps or self.nlp.payload_row(*key) is not None for key in deep))
 
     def _offsets(self, res, cfg, ver, exact: dict, held: dict) -> dict:
