@@ -174,18 +174,29 @@ def solve_loads(
     if lp.status == 2:  # proven infeasible
         return LoadResult(False, np.zeros((N, 3)), wn, "LP_INFEASIBLE", 0, 0.0)
     if lp.status != 0:  # HiGHS undecided (numerics, limits): ProxQP decides alone
-        return first or _least_squares(G, C, lo, w, 1.0, eps_abs, max_iter, tol)
+        return first if first is not None else _least_squares(G, C, lo, w, 1.0, eps_abs, max_iter, tol)
     scale = max(1.0, float(np.max(np.abs(lp.x))))
-    res = first if first is not None and scale == 1.0 else _least_squares(G, C, lo, w, scale, eps_abs, max_iter, tol)
+    if first is not None and scale == 1.0:
+        res = first                     # the same QP
+    else:
+        res = _least_squares(G, C, lo, w, scale, eps_abs, max_iter, tol)
     if res.feasible:
         return res
     # feasible, but ProxQP did not reach the least-squares forces: HiGHS's forces, checked
     x = np.asarray(lp.x, dtype=float)
+    ok, residual, viol = _meets(G, C, lo, w, x, tol)
+    return LoadResult(ok, x.reshape(N, 3), residual, f"LP_SOLUTION ({res.status})", res.iterations,
+                      res.solve_time, viol)
+
+
+def _meets(G, C, lo, w, x, tol) -> tuple[bool, float, float]:
+    """Forces ``x`` shape=(3N,) [N] meet equilibrium and the cones to ``tol`` (see
+    :func:`solve_loads`): (ok, equilibrium residual, largest inequality violation [N])."""
     residual = float(np.linalg.norm(G @ x + w))
     viol = float(max(0.0, np.max(lo - C @ x)))
-    ok = residual <= tol * max(1.0, wn) and viol <= tol * max(1.0, float(np.max(np.abs(x))))
-    return LoadResult(bool(ok), x.reshape(N, 3), residual, f"LP_SOLUTION ({res.status})", res.iterations,
-                      res.solve_time, viol)
+    fmax = float(np.max(np.abs(x))) if x.size else 0.0
+    ok = residual <= tol * max(1.0, float(np.linalg.norm(w))) and viol <= tol * max(1.0, fmax)
+    return bool(ok), residual, viol
 
 
 def _least_squares(G, C, lo, w, scale, eps_abs, max_iter, tol) -> LoadResult:
@@ -203,17 +214,9 @@ def _least_squares(G, C, lo, w, scale, eps_abs, max_iter, tol) -> LoadResult:
     res = qp.results
     x = np.array(res.x, dtype=float) * scale
     status = res.info.status.name
-    wn = float(np.linalg.norm(w))
-    residual = float(np.linalg.norm(G @ x + w))
-    viol = float(max(0.0, np.max(lo - C @ x)))
-    fmax = float(np.max(np.abs(x))) if x.size else 0.0
-    feasible = (
-        status == "PROXQP_SOLVED"
-        and residual <= tol * max(1.0, wn)
-        and viol <= tol * max(1.0, fmax)
-    )
+    ok, residual, viol = _meets(G, C, lo, w, x, tol)
     return LoadResult(
-        feasible=bool(feasible),
+        feasible=ok and status == "PROXQP_SOLVED",
         forces=x.reshape(-1, 3),
         residual=residual,
         status=status,

@@ -160,4 +160,3 @@ def _fresh_gjk(data) -> None:
         warnings.simplefilter("ignore", DeprecationWarning)   # coal 3: superseded by gjk_initial_guess
         for req in list(data.distanceRequests) + list(data.collisionRequests):
             req.enable_cached_gjk_guess = False
-
