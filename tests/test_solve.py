@@ -247,3 +247,20 @@ def test_two_payload_starts_give_each_payload_three_contacts():
     assert best.score > 0.0
     assert all(sum(d.payload == j for d in best.contacts) >= 3 for j in range(2))
     assert len(best.contacts) > len(inst.active_fingers) + 1    # some finger or the palm touches both
+
+
+def test_reported_grasps_are_distinct(report):
+    # starts 1 and 2 of the paper instance converge to the same four contacts and Q, with 3.9° of
+    # the thumb's distal joint between them (that link touches nothing): one grasp, reported once
+    from cxopt.pipeline import grasp_point, same_grasp
+
+    points = [grasp_point(g) for g in report.grasps]
+    for i, a in enumerate(points):
+        for b in points[:i]:
+            assert not same_grasp(a, b)
+            assert a.contacts.keys() != b.contacts.keys() or any(
+                np.linalg.norm(a.contacts[k] - b.contacts[k]) > 1e-3 for k in a.contacts)
+    dup = [a for a in report.attempts if "duplicate of a grasp already returned" in a.reasons]
+    assert dup, "starts 1 and 2 repeat one grasp"
+    for a in dup:
+        assert any(same_grasp(grasp_point(a.grasp), p) for p in points)

@@ -1,28 +1,18 @@
 """Per-instance summary of a batch's lines, and the diversity of its grasps.
 
-Distinct grasps, two ways: *joint-space* — verified attempts taken in start order, each kept
-unless it is :func:`~cxopt.pipeline.same_grasp` as one kept before (joints within 1°, payload
-poses within 1 mm / 1°); *contact-set* — the number of different sets of (link, object)
-contacts among the verified attempts. Best and median Q are over the joint-space distinct
-grasps. ``task_time`` is the sum of the tasks' wall times [worker·s]; ``grasps_per_second`` is
+Distinct grasps, two ways: *distinct* — verified attempts taken in start order, each kept
+unless it is :func:`~cxopt.pipeline.same_grasp` as one kept before (the same payload poses, and
+the same joints or the same contacts); *contact-set* — the number of different sets of (link,
+object) contacts among the verified attempts. Best and median Q are over the distinct grasps.
+``task_time`` is the sum of the tasks' wall times [worker·s]; ``grasps_per_second`` is
 distinct grasps per worker-second.
 """
 
 from __future__ import annotations
 
 from statistics import median
-from types import SimpleNamespace
-
-import numpy as np
 
 from .tasks import KEY_FIELDS
-
-
-def point_of(joints: dict, objects: list[dict]) -> SimpleNamespace:
-    """Joints (sorted by name) [rad] and payload poses of a grasp record, as ``same_grasp`` reads them."""
-    q = np.array([joints[k] for k in sorted(joints)])
-    poses = [(np.asarray(o["position"], float), np.asarray(o["quaternion"], float)) for o in objects]
-    return SimpleNamespace(q=q, poses=poses)
 
 
 def is_verified(line: dict) -> bool:
@@ -30,12 +20,12 @@ def is_verified(line: dict) -> bool:
 
 
 def distinct_lines(lines: list[dict]) -> list[dict]:
-    """The joint-space distinct verified lines, in start order (see the module doc)."""
-    from ..pipeline import same_grasp
+    """The distinct verified lines, in start order (see the module doc)."""
+    from ..pipeline import grasp_point, same_grasp
 
     kept, points = [], []
     for line in sorted((ln for ln in lines if is_verified(ln)), key=lambda ln: ln["task"]["index"]):
-        p = point_of(line["joints"], line["objects"])
+        p = grasp_point(joints=line["joints"], objects=line["objects"], contacts=line.get("contacts", []))
         if not any(same_grasp(p, k) for k in points):
             kept.append(line)
             points.append(p)

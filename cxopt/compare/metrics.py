@@ -60,12 +60,11 @@ def row_of(instance, grasp: Grasp, finder: ContactFinder | None = None) -> Row:
 
 def distinct(grasps: list[Grasp]) -> list[Grasp]:
     """Greedy distinct subset, in order: a grasp is dropped when it is ``same_grasp`` as a kept one."""
-    from ..batch.summary import point_of
-    from ..pipeline import same_grasp
+    from ..pipeline import grasp_point, same_grasp
 
     kept, points = [], []
     for g in grasps:
-        p = point_of(g.joints, g.objects)
+        p = grasp_point(g)
         if not any(same_grasp(p, k) for k in points):
             kept.append(g)
             points.append(p)

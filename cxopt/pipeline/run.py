@@ -7,15 +7,16 @@
 No grasp is reported that did not pass :class:`~cxopt.sets.verify.Verifier` (joint limits,
 self-collision, obstacles, penetration ≤ tolerance, contacts on contact links, singularity,
 exact Q > 0 and ≥ Q_min), whose NLP-active contacts are not within the contact tolerance of the
-surface, or that repeats a grasp already returned. A solution (converged, or at Ipopt's
-iteration limit) whose faults all come from active contacts off the exact surface by more than
-the tolerance or from links deeper in a payload than the tolerance (sphere sets approximate
-box-like links to 2 mm; exact Q then misses such a contact, and one too deep penetrates) is
-solved again from itself with those links' distance rows shifted by −(exact − smooth)
-(:meth:`cxopt.nlp.solve.NLP.solve` ``offsets``), then verified again, at most ``REFINE_ROUNDS``
-times; so is a solution at Ipopt's iteration limit that has no fault on exact geometry.
-:class:`Pipeline` solves one start at a time (what ``cxopt batch`` distributes); :func:`run`
-loops over the starts and removes duplicates.
+surface, or that repeats a grasp already returned (:func:`~cxopt.pipeline.distinct.same_grasp`:
+the same joints or the same contacts). A solution (converged, or at Ipopt's iteration limit)
+whose faults all come from active contacts off the exact surface by more than the tolerance or
+from links deeper in a payload than the tolerance (sphere sets approximate box-like links to
+2 mm; exact Q then misses such a contact, and one too deep penetrates) is solved again from
+itself with those links' distance rows shifted by −(exact − smooth) (:meth:`cxopt.nlp.solve.NLP.solve`
+``offsets``), then verified again, at most ``REFINE_ROUNDS`` times; so is a solution at
+Ipopt's iteration limit that has no fault on exact geometry. :class:`Pipeline` solves one start
+at a time (what ``cxopt batch`` distributes); :func:`run` loops over the starts and removes
+duplicates.
 """
 
 from __future__ import annotations
@@ -24,8 +25,6 @@ import time
 from dataclasses import dataclass, field
 from functools import cached_property
 
-import numpy as np
-
 from ..configuration import Configuration
 from ..cxspace import CXSpace
 from ..grasp import Grasp, make_grasp
@@ -33,6 +32,7 @@ from ..instance import Instance, load_instance
 from ..nlp.build import build_nlp
 from ..sets import as_contacts
 from ..sets.verify import Verifier
+from .distinct import GraspPoint, grasp_point, same_grasp
 from .loads import grasp_loads
 from .warmstart import WarmStart, WarmStarter, WarmStartSettings
 
@@ -79,14 +79,6 @@ class SolveReport:
     @property
     def verified_fraction(self) -> float:
         return sum(a.verified for a in self.attempts) / len(self.attempts) if self.attempts else 0.0
-
-
-def same_grasp(a: Configuration, b: Configuration, joint_tol=np.radians(1.0), pos_tol=1e-3) -> bool:
-    """Two CX points are the same grasp: joints within 1° and payload poses within 1 mm / ~1°."""
-    if np.max(np.abs(a.q - b.q)) > joint_tol:
-        return False
-    return all(np.linalg.norm(ta - tb) <= pos_tol and abs(float(np.dot(qa, qb))) > np.cos(np.radians(0.5))
-               for (ta, qa), (tb, qb) in zip(a.poses, b.poses))
 
 
 class Pipeline:
@@ -218,14 +210,17 @@ def run(instance: Instance | str, formulation: str = "optimal", starts: int = 8,
     pipe = Pipeline(instance, formulation, starts, seed, warm_start=warm_start, jit=jit)
     attempts: list[Attempt] = []
     accepted: list[Attempt] = []
+    points: list[GraspPoint] = []
     for i in range(len(pipe.starts)):
         a = pipe.attempt(i)
-        if a.verified and any(same_grasp(a.configuration, b.configuration) for b in accepted):
+        point = grasp_point(a.grasp)
+        if a.verified and any(same_grasp(point, b) for b in points):
             a.verified = False
             a.reasons.append("duplicate of a grasp already returned")
             a.grasp.verification.update(passed=False, reasons=a.reasons)
         if a.verified:
             accepted.append(a)
+            points.append(point)
         attempts.append(a)
     grasps = sorted((a.grasp for a in accepted), key=lambda g: -g.quality["value"])
     timings = {**pipe.timings, "solve": sum(a.time for a in attempts),

@@ -1,0 +1,62 @@
+"""When two grasps are the same (cxopt.pipeline.distinct): the same payload poses, and the same
+joints or the same contacts."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cxopt.grasp import Contact, Grasp
+from cxopt.pipeline import grasp_point, same_grasp
+
+
+def _grasp(joints, position=(0.0, 0.0, 0.1), quaternion=(1.0, 0.0, 0.0, 0.0), contacts=None):
+    contacts = contacts if contacts is not None else [("tip_a", (0.02, 0.0, 0.1)), ("tip_b", (-0.02, 0.0, 0.1))]
+    return Grasp("toy", "hand", "hand.urdf", dict(joints),
+                 [{"name": "ball", "shape": "sphere", "size": [0.02], "position": list(position),
+                   "quaternion": list(quaternion), "mass": 0.1}], 0.5,
+                 [Contact(lk, "ball", list(p), [1.0, 0.0, 0.0], 0.0) for lk, p in contacts])
+
+
+BASE = {"j1": 0.3, "j2": -0.2, "j3": 0.5}
+
+
+def test_identical_and_near_joints_are_the_same():
+    a = grasp_point(_grasp(BASE))
+    assert same_grasp(a, a)
+    near = {k: v + np.radians(0.9) for k, v in BASE.items()}
+    assert same_grasp(a, grasp_point(_grasp(near, contacts=[("tip_a", (0.0, 0.02, 0.1)), ("tip_b", (0.0, -0.02, 0.1))])))
+
+
+def test_same_contacts_other_free_joint_is_the_same():
+    other = {**BASE, "j3": BASE["j3"] + np.radians(4.0)}      # a joint that moves no contact
+    moved = [("tip_a", (0.0205, 0.0, 0.1)), ("tip_b", (-0.02, 0.0005, 0.1))]   # within 1 mm
+    assert same_grasp(grasp_point(_grasp(BASE)), grasp_point(_grasp(other, contacts=moved)))
+
+
+def test_other_contacts_and_joints_differ():
+    other = {**BASE, "j3": BASE["j3"] + np.radians(4.0)}
+    a = grasp_point(_grasp(BASE))
+    assert not same_grasp(a, grasp_point(_grasp(other, contacts=[("tip_a", (0.022, 0.0, 0.1)),
+                                                                  ("tip_b", (-0.02, 0.0, 0.1))])))
+    assert not same_grasp(a, grasp_point(_grasp(other, contacts=[("tip_a", (0.02, 0.0, 0.1)),
+                                                                  ("tip_c", (-0.02, 0.0, 0.1))])))
+    assert not same_grasp(a, grasp_point(_grasp(other, contacts=[("tip_a", (0.02, 0.0, 0.1))])))
+
+
+def test_payload_pose_must_agree():
+    a = grasp_point(_grasp(BASE))
+    assert not same_grasp(a, grasp_point(_grasp(BASE, position=(0.0, 0.002, 0.1))))
+    turn = np.radians(2.0)
+    assert not same_grasp(a, grasp_point(_grasp(BASE, quaternion=(np.cos(turn / 2), 0.0, 0.0, np.sin(turn / 2)))))
+    small = np.radians(0.5)
+    assert same_grasp(a, grasp_point(_grasp(BASE, quaternion=(np.cos(small / 2), 0.0, 0.0, np.sin(small / 2)))))
+    assert same_grasp(a, grasp_point(_grasp(BASE, quaternion=(-1.0, 0.0, 0.0, 0.0))))   # q and −q: one rotation
+
+
+def test_record_and_grasp_give_the_same_point():
+    g = _grasp(BASE)
+    d = g.to_dict()
+    p = grasp_point(joints=d["joints"], objects=d["objects"], contacts=d["contacts"])
+    q = grasp_point(g)
+    assert np.array_equal(p.q, q.q) and p.contacts.keys() == q.contacts.keys()
+    assert same_grasp(p, q)
