@@ -2,10 +2,19 @@
 
 from __future__ import annotations
 
+import datetime
+import os
+import platform
 from dataclasses import asdict
 from pathlib import Path
 
 from .sides import Side
+
+
+def machine_note(seconds: float) -> str:
+    """Two lines for a results page: the machine, Python, today's date and the run's ``seconds``."""
+    return (f"Machine: {platform.platform()}, {os.cpu_count()} cores (shared); Python\n"
+            f"{platform.python_version()}; run {datetime.date.today().isoformat()}, {seconds:.0f} s in all.")
 
 
 def _q(v) -> str:

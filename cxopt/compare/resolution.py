@@ -14,13 +14,12 @@ Writes the Markdown table and a log-x plot (``<out>.png``) beside it.
 from __future__ import annotations
 
 import argparse
-import datetime
-import os
-import platform
 import shlex
 import sys
 import time
 from pathlib import Path
+
+from .report import machine_note
 
 DEFAULT_RESOLUTIONS = (10, 15, 20, 30, 45, 60, 90)   # N = 90: ~12 s on 2 shared cores
 
@@ -175,8 +174,7 @@ def main(argv=None) -> int:
 
 Regenerate: `{command}`
 
-Machine: {platform.platform()}, {os.cpu_count()} cores (shared); Python
-{platform.python_version()}; run {datetime.date.today().isoformat()}, {time.perf_counter() - t0:.0f} s in all.
+{machine_note(time.perf_counter() - t0)}
 
 Grid: `cxopt grid {args.instance} --resolution N` (every set of eq. 2); all its surviving
 candidates are verified on exact geometry (penetration ≤ tolerance, self-collision, joint limits,

@@ -13,9 +13,11 @@ from __future__ import annotations
 import argparse
 import shlex
 import sys
+import time
 from pathlib import Path
 
 from ..instance import load_instance
+from .report import machine_note
 from .run import compare, write_comparison
 from .variants import all_variants
 
@@ -31,6 +33,7 @@ def main(argv=None) -> int:
     p.add_argument("--instances-dir", default="results/compare/instances",
                    help="where the variant instances are written (default results/compare/instances)")
     args = p.parse_args(argv)
+    t0 = time.perf_counter()
     out = Path(args.out)
     figs = out.with_suffix("")
     variants = {v.name: v for v in all_variants()}
@@ -49,7 +52,9 @@ def main(argv=None) -> int:
 
 Regenerate: `{command}`
 
-Both methods on the same instance, one after the other, on this machine (2 cores, shared).
+{machine_note(time.perf_counter() - t0)}
+
+Both methods on the same instance, one after the other, on that machine.
 Grid: the paper's set method with the dimensional decomposition (`cxopt grid`, every set of
 eq. 2), survivors ranked by its Q; it reports its best {args.top} by Q, and its best
 1000 survivors are verified on exact geometry. Solver: {args.starts} warm starts, formulation
@@ -60,10 +65,9 @@ contact (grid: each active finger; solver: its active contacts) from the payload
 (`cxopt/compare/metrics.py`). *Exact set-membership tests*: every exact test of a CX-space set
 (`cxopt/compare/counting.py`); the solver also evaluates every set's smooth form once per NLP
 iteration. Wall times include the solver's NLP build and warm starts (the build loads the
-NLP's compiled C from the disk cache; a first-ever run adds the one-off compile, 4–9 s for
-these instances). The grid's high Q at
-resolution 10 comes from penetration: on the paper's instance, at finer resolutions its best Q falls below the solver's
-(`results/grid_resolution.md`).
+NLP's compiled C from the disk cache; a first-ever run adds the one-off compile, 4–40 s for
+these instances). The grid's high Q at resolution 10 comes from penetration: on the paper's
+instance, at finer resolutions its best Q falls below the solver's (`results/grid_resolution.md`).
 
 """ + "\n".join(sections))
     print(f"wrote {out}")
