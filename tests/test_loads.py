@@ -256,3 +256,58 @@ def test_no_contacts_and_bad_input():
         solve_loads(p, n, -0.5, c, np.zeros(6))
     with pytest.raises(InputError):
         gravity_wrench(-1.0)
+
+
+def _pinch(gap):
+    """A ball of radius R at the origin pinched along x: one contact at +x, two at −x ``gap`` [m]
+    apart along y (two phalanges touching at their joint)."""
+    from types import SimpleNamespace as NS
+
+    def contact(link, p):
+        p = np.asarray(p, float)
+        return NS(link=link, payload=0, point=p, normal=p / np.linalg.norm(p))   # outward normal
+
+    dy = gap / 2
+    contacts = [contact("thumb_tip", (R, 0.0, 0.0)),
+                contact("index_medial", (-math.sqrt(R**2 - dy**2), -dy, 0.0)),
+                contact("index_distal", (-math.sqrt(R**2 - dy**2), dy, 0.0))]
+    ball = NS(name="ball", mass=0.1, shape=NS(bounding_radius=R))
+    inst = NS(payloads=[ball], friction=0.5, friction_edges=8, torque_scale=None,
+              thresholds=NS(contact_tolerance=1e-3))
+    cfg = NS(payload_placement=lambda j: NS(translation=np.zeros(3)))
+    return inst, cfg, contacts
+
+
+def test_contacts_at_one_point_are_one_contact_to_the_loads():
+    from cxopt.pipeline.loads import grasp_loads
+
+    # 0.2 mm apart: one contact point; kept apart, its lever arm "resists" the torque about the
+    # pinch axis with forces of ~10³ N, which two point contacts cannot
+    inst, cfg, contacts = _pinch(2e-4)
+    out = grasp_loads(inst, cfg, contacts)["ball"]
+    assert out["merged"] == [["index_medial", "index_distal"]]
+    assert out["contacts"] == ["thumb_tip", "index_medial", "index_distal"]
+    assert not out["test_wrenches"]["+tx"] and not out["test_wrenches"]["-tx"]
+    apart = resist_test_wrenches(np.array([c.point for c in contacts]), -np.array([c.normal for c in contacts]),
+                                 0.5, np.zeros(3), torque_scale=R, f_min=0.1)
+    assert apart["+tx"].feasible and np.abs(apart["+tx"].forces).max() > 100.0
+    # gravity along y (in the plane of the chord and the centre): held by squeezing, the merged
+    # point's force shared equally by its two links
+    held = out["weight"]["gravity +y"]
+    assert held["feasible"]
+    f = np.array(held["forces"])
+    assert np.allclose(f[1], f[2])
+    assert np.allclose(f.sum(axis=0), [0.0, -0.1 * 9.81, 0.0], atol=1e-6)   # the contacts balance the weight
+    # 5 mm apart: two contacts
+    inst, cfg, contacts = _pinch(5e-3)
+    assert grasp_loads(inst, cfg, contacts)["ball"]["merged"] == []
+
+
+def test_contact_points_groups_by_point_and_normal():
+    from cxopt.pipeline.loads import contact_points
+
+    pts = np.array([[0.0, 0.0, 0.0], [5e-4, 0.0, 0.0], [0.0, 0.0, 0.01], [0.0, 5e-4, 0.0]])
+    up = np.array([0.0, 0.0, 1.0])
+    tilted = np.array([0.0, np.sin(np.radians(20)), np.cos(np.radians(20))])
+    assert contact_points(pts, np.array([up, up, up, up]), 1e-3) == [[0, 1, 3], [2]]
+    assert contact_points(pts, np.array([up, up, up, tilted]), 1e-3) == [[0, 1], [2], [3]]
