@@ -118,7 +118,7 @@ def test_a_failing_or_hanging_task_does_not_stop_the_batch(tmp_path, monkeypatch
     bad = next(d for d in read_lines(out) if d["task"]["index"] == 1)
     assert not bad["verification"]["passed"] and "InjectedFault" in bad["verification"]["reasons"][0]
     s = r.instances[0]
-    assert (s["attempts"], s["verified"], s["distinct_joint"], s["failed_tasks"]) == (6, 2, 2, r.failed)
+    assert (s["attempts"], s["verified"], s["distinct"], s["failed_tasks"]) == (6, 2, 2, r.failed)
 
 
 def test_summary_counts_distinct_grasps():
@@ -131,7 +131,7 @@ def test_summary_counts_distinct_grasps():
         ln["contacts"] = [{"link": "thumb_distal" if t.index < 2 else "thumb_medial", "object": "ball"}]
         lines.append(ln)                                          # three copies of one configuration
     (s,) = summarise(lines)
-    assert (s["verified"], s["distinct_joint"], s["distinct_contacts"]) == (3, 1, 2)
+    assert (s["verified"], s["distinct"], s["contact_sets"]) == (3, 1, 2)
     assert s["best_q"] == pytest.approx(0.1) and s["task_time"] == pytest.approx(3.0)
 
 

@@ -71,7 +71,7 @@ print(json.dumps(d))
     wall = sum(t["wall_time"] for t in tasks)
     d["cpu_share"] = sum(t.get("cpu_time") or 0.0 for t in tasks) / wall if wall > 0 else None
     d["verified"] = sum(r["verified"] for r in d["instances"])
-    d["grasps"] = sum(r["distinct_joint"] for r in d["instances"])
+    d["grasps"] = sum(r["distinct"] for r in d["instances"])
     return d
 
 

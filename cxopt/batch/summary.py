@@ -1,8 +1,8 @@
 """Per-instance summary of a batch's lines, and the diversity of its grasps.
 
-Distinct grasps, two ways: *distinct* — verified attempts taken in start order, each kept
+Diversity, two ways: *distinct* grasps — verified attempts taken in start order, each kept
 unless it is :func:`~cxopt.pipeline.same_grasp` as one kept before (the same payload poses, and
-the same joints or the same contacts); *contact-set* — the number of different sets of (link,
+the same joints or the same contacts); *contact sets* — the number of different sets of (link,
 object) contacts among the verified attempts. Best and median Q are over the distinct grasps.
 ``task_time`` is the sum of the tasks' wall times [worker·s]; ``grasps_per_second`` is
 distinct grasps per worker-second.
@@ -48,8 +48,8 @@ def instance_summary(lines: list[dict]) -> dict:
             "attempts": len(lines),
             "verified": sum(map(is_verified, lines)),
             "failed_tasks": sum(ln["task"]["status"] != "done" for ln in lines),
-            "distinct_joint": len(distinct),
-            "distinct_contacts": len(contact_sets(lines)),
+            "distinct": len(distinct),
+            "contact_sets": len(contact_sets(lines)),
             "best_q": max(qs) if qs else None,
             "median_q": median(qs) if qs else None,
             "task_time": task_time,
@@ -73,7 +73,7 @@ def format_summary(rows: list[dict]) -> str:
         return "-" if v is None else f"{v:.4f}"
 
     body = [[r["instance"], r["formulation"], r["seed"], r["attempts"], r["verified"], r["failed_tasks"],
-             r["distinct_joint"], r["distinct_contacts"], q(r["best_q"]), q(r["median_q"]),
+             r["distinct"], r["contact_sets"], q(r["best_q"]), q(r["median_q"]),
              f"{r['task_time']:.1f}", f"{r['grasps_per_second']:.3f}"] for r in rows]
-    return format_table(["instance", "formulation", "seed", "attempts", "verified", "failed", "distinct (joints)",
-                         "distinct (contacts)", "best Q", "median Q", "task time [s]", "grasps/s"], body)
+    return format_table(["instance", "formulation", "seed", "attempts", "verified", "failed", "distinct",
+                         "contact sets", "best Q", "median Q", "task time [s]", "grasps/s"], body)
