@@ -168,20 +168,29 @@ def test_refinement_only_for_faults_of_the_sphere_sets(paper):
     every verifier fault follows from active contacts beyond the contact tolerance (their
     quality and penetration) or from links deeper than the tolerance that have a distance row,
     or when Ipopt stopped at its limit at a point without faults; never for another fault,
-    another Ipopt failure or a contact within the tolerance."""
+    another Ipopt failure, a contact within the tolerance or one whose smooth row is unmet."""
     from types import SimpleNamespace as NS
 
     from cxopt.pipeline.run import Pipeline
 
     pipe = Pipeline(paper, "optimal", 1, 0)
-    ok = NS(success=True, status="Solve_Succeeded")
+    held = [NS(link="index_distal", payload="ball", distance=0.0)]    # its smooth row holds
+    ok = NS(success=True, status="Solve_Succeeded", contacts=held)
     far = {("index_distal", "ball"): 1.3e-3}
     deep = NS(link="index_distal", payload=0)
     assert pipe._refinable(ok, NS(kinds=[], penetrating=[]), far)
     assert pipe._refinable(ok, NS(kinds=["quality", "penetration"], penetrating=[deep]), far)
-    assert pipe._refinable(NS(success=False, status="Maximum_Iterations_Exceeded"), NS(kinds=[], penetrating=[]), far)
-    assert not pipe._refinable(NS(success=False, status="Infeasible_Problem_Detected"), NS(kinds=[], penetrating=[]),
-                               far)
+    assert pipe._refinable(NS(success=False, status="Maximum_Iterations_Exceeded", contacts=held),
+                           NS(kinds=[], penetrating=[]), far)
+    assert not pipe._refinable(NS(success=False, status="Infeasible_Problem_Detected", contacts=held),
+                               NS(kinds=[], penetrating=[]), far)
+    # a gap whose smooth row is unmet (Ipopt stopped short of it) is no sphere-set error
+    tol = paper.thresholds.contact_tolerance
+    err = pipe.nlp.problem.sym.sphere_errors["index_distal"]
+    for smooth, refine in ((tol + 0.9 * err, True), (tol + err + 1e-4, False), (11e-3, False)):
+        limit = NS(success=False, status="Maximum_Iterations_Exceeded",
+                   contacts=[NS(link="index_distal", payload="ball", distance=smooth)])
+        assert pipe._refinable(limit, NS(kinds=[], penetrating=[]), {("index_distal", "ball"): 11.2e-3}) == refine
     assert not pipe._refinable(ok, NS(kinds=["quality"], penetrating=[]), {("index_distal", "ball"): 0.5e-3})
     assert not pipe._refinable(ok, NS(kinds=["self_collision"], penetrating=[]), far)
     # a link deeper than the tolerance that is no active contact: held by its own distance row
@@ -190,7 +199,7 @@ def test_refinement_only_for_faults_of_the_sphere_sets(paper):
     assert pipe._refinable(ok, NS(kinds=["penetration"], penetrating=[thumb]), {})
     assert not pipe._refinable(ok, NS(kinds=["quality", "penetration"], penetrating=[thumb]), {})
     # Ipopt at its iteration limit at a point that passes every exact check: polished once more
-    limit = NS(success=False, status="Maximum_Iterations_Exceeded")
+    limit = NS(success=False, status="Maximum_Iterations_Exceeded", contacts=held)
     assert pipe._refinable(limit, NS(kinds=[], penetrating=[]), {})
     assert not pipe._refinable(ok, NS(kinds=[], penetrating=[]), {})                 # verified as it is
     assert not pipe._refinable(limit, NS(kinds=["self_collision"], penetrating=[]), {})

@@ -139,10 +139,17 @@ class Pipeline:
         surface (then the quality may fail too: the exact measure does not see a contact beyond
         the tolerance) and links deeper in a payload than the tolerance, each with a distance
         row of its own; or Ipopt ran out of iterations at a point without any fault on exact
-        geometry (solved once more from there). The refined solve is verified like any other
-        (its own Ipopt status included)."""
+        geometry (solved once more from there). An active contact off the exact surface must
+        hold its smooth row (to the tolerance plus its link's sphere-set error): a gap where
+        the row itself is unmet (Ipopt stopped short of it) is no sphere-set error. The refined
+        solve is verified like any other (its own Ipopt status included)."""
         inst = self.instance
-        gaps = {key for key, d in exact.items() if abs(d) > inst.thresholds.contact_tolerance}
+        tol = inst.thresholds.contact_tolerance
+        gaps = {key for key, d in exact.items() if abs(d) > tol}
+        errors = self.nlp.problem.sym.sphere_errors
+        if any(abs(c.distance) > tol + errors.get(c.link, 0.0) for c in res.contacts
+               if (c.link, c.payload) in gaps):
+            return False
         deep = {(d.link, inst.payloads[d.payload].name) for d in ver.penetrating}
         converged = bool(res.success) or res.status == "Maximum_Iterations_Exceeded"
         allowed = ("quality", "penetration") if gaps else ("penetration",)
