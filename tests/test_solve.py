@@ -269,7 +269,9 @@ def test_reported_grasps_are_distinct(report):
             assert not same_grasp(a, b)
             assert a.contacts.keys() != b.contacts.keys() or any(
                 np.linalg.norm(a.contacts[k] - b.contacts[k]) > 1e-3 for k in a.contacts)
-    dup = [a for a in report.attempts if "duplicate of a grasp already returned" in a.reasons]
+    dup = [a for a in report.attempts if a.duplicate_of is not None]
     assert dup, "starts 1 and 2 repeat one grasp"
+    kept = {g.solver["start"]: p for g, p in zip(report.grasps, points)}
     for a in dup:
-        assert any(same_grasp(grasp_point(a.grasp), p) for p in points)
+        assert a.passed and not a.verified and f"(start {a.duplicate_of})" in a.reasons[-1]
+        assert same_grasp(grasp_point(a.grasp), kept[a.duplicate_of])

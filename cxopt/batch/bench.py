@@ -44,8 +44,7 @@ t = time.perf_counter()
 from cxopt.pipeline import run
 r = run({instance!r}, "optimal", {starts}, {seed})
 print(json.dumps({{"wall_time": time.perf_counter() - t, "grasps": len(r.grasps), "tasks": len(r.attempts),
-                  "verified": sum(a.verified or "duplicate of a grasp already returned" in a.reasons
-                                  for a in r.attempts)}}))
+                  "verified": sum(a.passed for a in r.attempts)}}))
 """)
 
 

@@ -58,7 +58,7 @@ def solver_row(instance, starts: int, seed: int = 0) -> dict:
     report = run(instance, "optimal", starts=starts, seed=seed)
     wall = time.perf_counter() - t0
     best = report.grasps[0] if report.grasps else None
-    verified = sum(a.verified or "duplicate of a grasp already returned" in a.reasons for a in report.attempts)
+    verified = sum(a.passed for a in report.attempts)
     return {"method": "solver", "starts": int(starts), "grasps": len(report.grasps),
             "best_q": _q(best), "best_pen": _pen(best), "best_verified_q": _q(best), "best_verified_pen": _pen(best),
             "max_pen": max((_pen(g) for g in report.grasps), default=None), "verified": int(verified), "time": wall}

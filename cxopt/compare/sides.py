@@ -94,7 +94,7 @@ def solver_side(instance, starts: int = 16, formulation: str = "optimal", seed: 
     side.times = {k: float(v) for k, v in report.timings.items()}
     side.reported = [row_of(instance, g) for g in report.grasps[:top]]
     side.checked = len(report.attempts)
-    side.verified = sum(a.verified or "duplicate of a grasp already returned" in a.reasons for a in report.attempts)
+    side.verified = sum(a.passed for a in report.attempts)
     side.distinct = len(report.grasps)
     side.best_verified_q = max((g.quality["value"] for g in report.grasps), default=None)
     side.set_tests, side.set_tests_by_set = sum(tests.values()), dict(tests)

@@ -37,6 +37,7 @@ from .loads import grasp_loads
 from .warmstart import WarmStart, WarmStarter, WarmStartSettings
 
 
+DUPLICATE = "duplicate of a grasp already returned"   # the reason of a repeated grasp, then its start
 CONTACT_GAP = "active contact"   # the reason an active contact is off the exact surface starts so
 # the refinement starts at the converged point: a small barrier keeps Ipopt from leaving it
 REFINE_OPTIONS = {"mu_init": 1e-5}
@@ -48,7 +49,8 @@ class Attempt:
     """One start: its index, Ipopt ``status``/``success``, ``iterations``, solve ``time`` [s],
     ``verified`` and the ``reasons`` it failed (empty when verified), exact ``quality``, and the
     ``grasp`` record (always present: failed attempts carry ``verification.passed = False``);
-    ``verify_time`` [s]: the exact checks and contact loads (a refinement solve is in ``time``)."""
+    ``verify_time`` [s]: the exact checks and contact loads (a refinement solve is in ``time``);
+    ``duplicate_of``: the start whose grasp this one repeats (then not ``verified``)."""
 
     index: int
     status: str
@@ -62,6 +64,12 @@ class Attempt:
     grasp: Grasp
     verify_time: float = 0.0
     configuration: Configuration = field(repr=False, default=None)
+    duplicate_of: int | None = None
+
+    @property
+    def passed(self) -> bool:
+        """Passed verification, a duplicate included."""
+        return self.verified or self.duplicate_of is not None
 
 
 @dataclass
@@ -221,9 +229,10 @@ def run(instance: Instance | str, formulation: str = "optimal", starts: int = 8,
     for i in range(len(pipe.starts)):
         a = pipe.attempt(i)
         point = grasp_point(a.grasp)
-        if a.verified and any(same_grasp(point, b) for b in points):
-            a.verified = False
-            a.reasons.append("duplicate of a grasp already returned")
+        same = [b for b, p in zip(accepted, points) if same_grasp(point, p)] if a.verified else []
+        if same:
+            a.verified, a.duplicate_of = False, same[0].index
+            a.reasons.append(f"{DUPLICATE} (start {a.duplicate_of})")
             a.grasp.verification.update(passed=False, reasons=a.reasons)
         if a.verified:
             accepted.append(a)
