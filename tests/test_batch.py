@@ -132,7 +132,7 @@ def test_summary_counts_distinct_grasps():
         lines.append(ln)                                          # three copies of one configuration
     (s,) = summarise(lines)
     assert (s["verified"], s["distinct"], s["contact_sets"]) == (3, 1, 2)
-    assert s["best_q"] == pytest.approx(0.1) and s["task_time"] == pytest.approx(3.0)
+    assert s["best_q"] == pytest.approx(0.3) and s["task_time"] == pytest.approx(3.0)   # the best copy stands
 
 
 # ------------------------------------------------------------------------------ real solves

@@ -60,3 +60,15 @@ def test_record_and_grasp_give_the_same_point():
     q = grasp_point(g)
     assert np.array_equal(p.q, q.q) and p.contacts.keys() == q.contacts.keys()
     assert same_grasp(p, q)
+
+
+def test_the_better_of_two_copies_stands_for_both():
+    from cxopt.pipeline import representatives
+
+    a = grasp_point(_grasp(BASE))
+    other = grasp_point(_grasp({k: v + 0.3 for k, v in BASE.items()}, contacts=[("tip_c", (0.0, 0.02, 0.1)),
+                                                                                ("tip_d", (0.0, -0.02, 0.1))]))
+    assert representatives([a, other, a], [0.2, 0.5, 0.3]) == [2, 1, 2]      # the later copy is better
+    assert representatives([a, other, a], [0.3, 0.5, 0.3]) == [0, 1, 0]      # a tie: the earlier one
+    assert representatives([a, a, a], [0.1, 0.3, 0.2]) == [1, 1, 1]
+    assert representatives([], []) == []

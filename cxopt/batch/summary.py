@@ -2,8 +2,9 @@
 
 Diversity, two ways: *distinct* grasps — verified attempts taken in start order, each kept
 unless it is :func:`~cxopt.pipeline.same_grasp` as one kept before (the same payload poses, and
-the same joints or the same contacts); *contact sets* — the number of different sets of (link,
-object) contacts among the verified attempts. Best and median Q are over the distinct grasps.
+the same joints or the same contacts; of two the better stays:
+:func:`~cxopt.pipeline.distinct.representatives`); *contact sets* — the number of different
+sets of (link, object) contacts among the verified attempts. Best and median Q are over the distinct grasps.
 ``task_time`` is the sum of the tasks' wall times [worker·s]; ``grasps_per_second`` is
 distinct grasps per worker-second.
 """
@@ -21,15 +22,12 @@ def is_verified(line: dict) -> bool:
 
 def distinct_lines(lines: list[dict]) -> list[dict]:
     """The distinct verified lines, in start order (see the module doc)."""
-    from ..pipeline import grasp_point, same_grasp
+    from ..pipeline.distinct import grasp_point, representatives
 
-    kept, points = [], []
-    for line in sorted((ln for ln in lines if is_verified(ln)), key=lambda ln: ln["task"]["index"]):
-        p = grasp_point(joints=line["joints"], objects=line["objects"], contacts=line.get("contacts", []))
-        if not any(same_grasp(p, k) for k in points):
-            kept.append(line)
-            points.append(p)
-    return kept
+    ok = sorted((ln for ln in lines if is_verified(ln)), key=lambda ln: ln["task"]["index"])
+    rep = representatives([grasp_point(joints=ln["joints"], objects=ln["objects"], contacts=ln.get("contacts", []))
+                           for ln in ok], [float(ln["quality"]["value"]) for ln in ok])
+    return [ln for i, ln in enumerate(ok) if rep[i] == i]
 
 
 def contact_sets(lines: list[dict]) -> set[frozenset]:

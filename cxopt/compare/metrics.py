@@ -59,13 +59,9 @@ def row_of(instance, grasp: Grasp, finder: ContactFinder | None = None) -> Row:
 
 
 def distinct(grasps: list[Grasp]) -> list[Grasp]:
-    """Greedy distinct subset, in order: a grasp is dropped when it is ``same_grasp`` as a kept one."""
-    from ..pipeline import grasp_point, same_grasp
+    """The distinct grasps, in order: of two that are ``same_grasp`` the better stays
+    (:func:`~cxopt.pipeline.distinct.representatives`)."""
+    from ..pipeline.distinct import grasp_point, representatives
 
-    kept, points = [], []
-    for g in grasps:
-        p = grasp_point(g)
-        if not any(same_grasp(p, k) for k in points):
-            kept.append(g)
-            points.append(p)
-    return kept
+    rep = representatives([grasp_point(g) for g in grasps], [float(g.quality.get("value", 0.0)) for g in grasps])
+    return [g for i, g in enumerate(grasps) if rep[i] == i]

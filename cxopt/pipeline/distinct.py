@@ -20,8 +20,9 @@ JOINT_TOL = float(np.radians(1.0))   # [rad]
 POSITION_TOL = 1e-3                  # [m], payload positions
 ROTATION_TOL = float(np.radians(1.0))   # [rad], payload orientations
 CONTACT_TOL = 1e-3                   # [m], contact points
+QUALITY_TIE = 1e-6                   # quality differences up to this are ties (copies agree to ~1e-12)
 
-__all__ = ["GraspPoint", "grasp_point", "same_grasp"]
+__all__ = ["GraspPoint", "grasp_point", "representatives", "same_grasp"]
 
 
 @dataclass(frozen=True)
@@ -63,3 +64,22 @@ def same_grasp(a: GraspPoint, b: GraspPoint) -> bool:
         return True
     return bool(a.contacts) and a.contacts.keys() == b.contacts.keys() and all(
         np.linalg.norm(a.contacts[k] - b.contacts[k]) <= CONTACT_TOL for k in a.contacts)
+
+
+def representatives(points: list[GraspPoint], quality: list[float]) -> list[int]:
+    """For each grasp, the index of the grasp that stands for it, shape=(len(points),): itself
+    when it is kept. In order, a grasp is kept unless it is :func:`same_grasp` as one kept
+    before; the better of the two (higher ``quality``, the earlier on a tie) then stands for
+    both, and for those the other stood for (higher by more than ``QUALITY_TIE``)."""
+    rep = list(range(len(points)))
+    kept: list[int] = []
+    for i, p in enumerate(points):
+        j = next((k for k in kept if same_grasp(p, points[k])), None)
+        if j is None:
+            kept.append(i)
+        elif quality[i] > quality[j] + QUALITY_TIE:
+            kept[kept.index(j)] = i
+            rep = [i if r == j else r for r in rep]
+        else:
+            rep[i] = j
+    return rep

@@ -7,16 +7,16 @@
 No grasp is reported that did not pass :class:`~cxopt.sets.verify.Verifier` (joint limits,
 self-collision, obstacles, penetration ≤ tolerance, contacts on contact links, singularity,
 exact Q > 0 and ≥ Q_min), whose NLP-active contacts are not within the contact tolerance of the
-surface, or that repeats a grasp already returned (:func:`~cxopt.pipeline.distinct.same_grasp`:
-the same joints or the same contacts). A solution (converged, or at Ipopt's iteration limit)
-whose faults all come from active contacts off the exact surface by more than the tolerance or
-from links deeper in a payload than the tolerance (sphere sets approximate box-like links to
-2 mm; exact Q then misses such a contact, and one too deep penetrates) is solved again from
-itself with those links' distance rows shifted by −(exact − smooth) (:meth:`cxopt.nlp.solve.NLP.solve`
-``offsets``), then verified again, at most ``REFINE_ROUNDS`` times; so is a solution at
-Ipopt's iteration limit that has no fault on exact geometry. :class:`Pipeline` solves one start
-at a time (what ``cxopt batch`` distributes); :func:`run` loops over the starts and removes
-duplicates.
+surface, or that repeats another grasp (:func:`~cxopt.pipeline.distinct.same_grasp`: the same
+joints or the same contacts; of two the better is returned). A solution (converged, or at
+Ipopt's iteration limit) whose faults all come from active contacts off the exact surface by
+more than the tolerance or from links deeper in a payload than the tolerance (sphere sets
+approximate box-like links to 2 mm; exact Q then misses such a contact, and one too deep
+penetrates) is solved again from itself with those links' distance rows shifted by
+−(exact − smooth) (:meth:`cxopt.nlp.solve.NLP.solve` ``offsets``), then verified again, at most
+``REFINE_ROUNDS`` times; so is a solution at Ipopt's iteration limit that has no fault on exact
+geometry. :class:`Pipeline` solves one start at a time (what ``cxopt batch`` distributes);
+:func:`run` loops over the starts and removes duplicates.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from ..instance import Instance, load_instance
 from ..nlp.build import build_nlp
 from ..sets import as_contacts
 from ..sets.verify import Verifier
-from .distinct import GraspPoint, grasp_point, same_grasp
+from .distinct import grasp_point, representatives
 from .loads import grasp_loads
 from .warmstart import WarmStart, WarmStarter, WarmStartSettings
 
@@ -223,22 +223,15 @@ def run(instance: Instance | str, formulation: str = "optimal", starts: int = 8,
     """Solve ``instance`` from ``starts`` warm starts; see the module docstring."""
     t_all = time.perf_counter()
     pipe = Pipeline(instance, formulation, starts, seed, warm_start=warm_start, jit=jit)
-    attempts: list[Attempt] = []
-    accepted: list[Attempt] = []
-    points: list[GraspPoint] = []
-    for i in range(len(pipe.starts)):
-        a = pipe.attempt(i)
-        point = grasp_point(a.grasp)
-        same = [b for b, p in zip(accepted, points) if same_grasp(point, p)] if a.verified else []
-        if same:
-            a.verified, a.duplicate_of = False, same[0].index
+    attempts = [pipe.attempt(i) for i in range(len(pipe.starts))]
+    passed = [a for a in attempts if a.verified]
+    rep = representatives([grasp_point(a.grasp) for a in passed], [a.quality for a in passed])
+    for a, r in zip(passed, rep):
+        if passed[r] is not a:      # the same grasp as a better (or earlier) one
+            a.verified, a.duplicate_of = False, passed[r].index
             a.reasons.append(f"{DUPLICATE} (start {a.duplicate_of})")
             a.grasp.verification.update(passed=False, reasons=a.reasons)
-        if a.verified:
-            accepted.append(a)
-            points.append(point)
-        attempts.append(a)
-    grasps = sorted((a.grasp for a in accepted), key=lambda g: -g.quality["value"])
+    grasps = sorted((a.grasp for a in attempts if a.verified), key=lambda g: -g.quality["value"])
     timings = {**pipe.timings, "solve": sum(a.time for a in attempts),
                "verify": sum(a.verify_time for a in attempts), "total": time.perf_counter() - t_all}
     note = "" if pipe.starts else ("no warm start: no sampled configuration brings two fingers (or a finger and "
