@@ -8,7 +8,7 @@ friction cones with a minimum normal force ``F_MIN`` [N].
 Contacts of one payload at the same point (within the instance's contact tolerance, normals
 within ``MERGE_ANGLE``: two phalanges touching the payload at their joint) are one contact
 point to the loads: solved as one contact at their mean point, its force shared equally by
-their links. Kept apart, their millimetre-scale lever arm "resists" torques about the line
+their links. Kept apart, their sub-millimetre lever arm "resists" torques about the line
 through the other contacts with forces of 10³ N.
 """
 
