@@ -263,9 +263,11 @@ def _pinch(gap):
     apart along y (two phalanges touching at their joint)."""
     from types import SimpleNamespace as NS
 
+    from cxopt.grasp import Contact
+
     def contact(link, p):
         p = np.asarray(p, float)
-        return NS(link=link, payload=0, point=p, normal=p / np.linalg.norm(p))   # outward normal
+        return Contact(link, "ball", p.tolist(), (p / np.linalg.norm(p)).tolist(), 0.0)   # outward normal
 
     dy = gap / 2
     contacts = [contact("thumb_tip", (R, 0.0, 0.0)),

@@ -28,8 +28,8 @@ def grasp_loads(instance, cfg, contacts, *, force_closure: bool = False) -> dict
     """Loads per payload: ``{"<payload>": {"contacts", "f_min", "weight": {axis: {...}}, "test_wrenches":
     {name: bool}, "merged"}}``.
 
-    ``contacts`` are :class:`~cxopt.sets.contacts.LinkDistance` of the grasp; forces [N] per
-    contact link, in the hand root frame. ``force_closure``: every payload's ``contacts`` are
+    ``contacts``: the grasp's :class:`~cxopt.grasp.Contact` records (link, payload name, point
+    [m], outward normal); forces [N] per contact link, in the hand root frame. ``force_closure``: every payload's ``contacts`` are
     known to be in force closure with the instance's cones (exact 6-D Q1 > 0). Then every wrench
     can be resisted (a particular solution plus a large enough interior internal force meets
     the minimum normal force), so the HiGHS feasibility pre-check of each QP is skipped (unless
@@ -39,7 +39,7 @@ def grasp_loads(instance, cfg, contacts, *, force_closure: bool = False) -> dict
     out = {}
     tol = instance.thresholds.contact_tolerance
     for j, p in enumerate(instance.payloads):
-        mine = [d for d in contacts if d.payload == j]
+        mine = [c for c in contacts if c.object == p.name]
         if not mine:
             out[p.name] = {"contacts": [], "weight": {}, "test_wrenches": {}, "merged": []}
             continue

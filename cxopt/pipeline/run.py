@@ -178,12 +178,13 @@ class Pipeline:
                 offsets[(link, payload)] = min(d - smooth, 0.0)
         return offsets
 
-    def attempt(self, i: int) -> Attempt:
+    def attempt(self, i: int, loads: bool = True) -> Attempt:
         """Solve start ``i`` (0 ≤ i < len(starts)) and verify the result on exact geometry. A
         solution whose faults all follow from the sphere sets' error (:meth:`_refinable`) is
         solved again with the distance rows of the active contacts and of the penetrating links
         shifted by exact − smooth (:meth:`_offsets`), and verified again; at most
-        :data:`REFINE_ROUNDS` times (a contact that moves meets another part of the sphere set)."""
+        :data:`REFINE_ROUNDS` times (a contact that moves meets another part of the sphere set).
+        ``loads``: a verified grasp's contact loads too (else :meth:`add_loads` later)."""
         inst, w = self.instance, self.starts[i]
         res = self.nlp.solve(self.space.point(w.x), contacts=w.contacts)
         t0 = time.perf_counter()
@@ -212,10 +213,22 @@ class Pipeline:
                         "checked_on": "exact geometry (coal)"}
         grasp = make_grasp(cfg, as_contacts(inst, ver.contacts),
                            {"measure": inst.quality_measure, "value": float(ver.quality)}, verification, solver)
-        if not reasons:   # verified: with the 6-D measure every payload's Q1 > 0 on ver.contacts
-            grasp.loads = grasp_loads(inst, cfg, ver.contacts, force_closure=inst.quality_measure == "q1")
-        return Attempt(i, res.status, bool(res.success), int(iterations), float(solve_time), not reasons,
-                       reasons, float(ver.quality), float(w.score), grasp, time.perf_counter() - t0, cfg)
+        a = Attempt(i, res.status, bool(res.success), int(iterations), float(solve_time), not reasons,
+                    reasons, float(ver.quality), float(w.score), grasp, time.perf_counter() - t0, cfg)
+        if loads:
+            self.add_loads(a)
+        return a
+
+    def add_loads(self, a: Attempt) -> None:
+        """The contact loads of a verified attempt, into its grasp record (its ``verify_time``
+        counts them)."""
+        if not a.verified:
+            return
+        t0 = time.perf_counter()
+        # verified: with the 6-D measure every payload's Q1 > 0 on the grasp's contacts
+        a.grasp.loads = grasp_loads(self.instance, a.configuration, a.grasp.contacts,
+                                    force_closure=self.instance.quality_measure == "q1")
+        a.verify_time += time.perf_counter() - t0
 
 
 def run(instance: Instance | str, formulation: str = "optimal", starts: int = 8, seed: int = 0, *,
@@ -223,7 +236,7 @@ def run(instance: Instance | str, formulation: str = "optimal", starts: int = 8,
     """Solve ``instance`` from ``starts`` warm starts; see the module docstring."""
     t_all = time.perf_counter()
     pipe = Pipeline(instance, formulation, starts, seed, warm_start=warm_start, jit=jit)
-    attempts = [pipe.attempt(i) for i in range(len(pipe.starts))]
+    attempts = [pipe.attempt(i, loads=False) for i in range(len(pipe.starts))]
     passed = [a for a in attempts if a.verified]
     rep = representatives([grasp_point(a.grasp) for a in passed], [a.quality for a in passed])
     for a, r in zip(passed, rep):
@@ -231,6 +244,8 @@ def run(instance: Instance | str, formulation: str = "optimal", starts: int = 8,
             a.verified, a.duplicate_of = False, passed[r].index
             a.reasons.append(f"{DUPLICATE} (start {a.duplicate_of})")
             a.grasp.verification.update(passed=False, reasons=a.reasons)
+    for a in attempts:
+        pipe.add_loads(a)             # the distinct grasps' (a repeat's would be thrown away)
     grasps = sorted((a.grasp for a in attempts if a.verified), key=lambda g: -g.quality["value"])
     timings = {**pipe.timings, "solve": sum(a.time for a in attempts),
                "verify": sum(a.verify_time for a in attempts), "total": time.perf_counter() - t_all}
