@@ -12,11 +12,13 @@ import numpy as np
 from .. import paths
 from ..errors import GeometryError
 from ._checks import positive, positive_vector
+from ._spline import ORDERS, TensorSpline
 from ._triangles import EAB, EBC, ECA, VA, VB, VC, closest_on_triangles
 from .shape import Shape
 
 _GRIDS: dict[str, np.ndarray] = {}  # in-memory cache of sampled grids, by content hash
 _EPS = 1e-4  # [m] smoothing of the distance to the grid beyond it (0 on the grid)
+_FACT = (1, 1, 2, 6)
 
 
 def _load(path: Path, scale: np.ndarray, source: str):
@@ -58,6 +60,7 @@ class TriangleMesh(Shape):
     by a tensor cubic B-spline (not-a-knot, the same spline as ``ca.interpolant(name, 'bspline',
     grid, values)``; coefficients fitted with scipy, evaluated by ``ca.Function.bspline``).
     Beyond the grid: the spline at the nearest grid point plus the (smoothed) distance to it.
+    The NLP reads the same spline through taps (:meth:`taylor_sd`, :mod:`cxopt.nlp.taps`).
     The deviation is the interpolation error, largest at sharp creases (measured:
     ``smooth_tolerance``). Grids are cached in memory and in ``<cache root>/sdf`` (``.npz``;
     :func:`cxopt.paths.cache_root`).
@@ -205,6 +208,7 @@ class TriangleMesh(Shape):
                 knots.append(list(map(float, t)))
             f = ca.Function.bspline("mesh_sdf", knots, np.asarray(c).ravel(order="C").tolist(), [3, 3, 3], 1, {})
             self.__dict__["_spline_fn"] = f
+            self.__dict__["_tensor_spline"] = TensorSpline(knots, np.asarray(c).transpose(2, 1, 0))  # c is (z, y, x)
             # the grid's box and its finest spacing h
             self.__dict__["_grid_box"] = (np.array([a[0] for a in axes]), np.array([a[-1] for a in axes]),
                                           float(np.diff(axes[0]).min()))
@@ -219,6 +223,43 @@ class TriangleMesh(Shape):
         spline = f.call([pc], False, True)[0] if isinstance(p, ca.SX) else f(pc)
         e = p - pc                                                # 0 on the grid
         return spline + ca.sqrt(ca.dot(e, e) + _EPS ** 2) - _EPS
+
+    # the same distance for the NLP, read through taps (cxopt.nlp.taps): the spline's
+    # third-order Taylor model about data points ȳ, exact where the caller sets ȳ = clamp(p)
+    def grid_clamp(self, p):
+        """The nearest grid point of ``p`` (SX/MX/DM, shape=(3, k)), where the spline is read."""
+        lo, hi = self.grid_bounds()
+        k = p.shape[1]
+        return ca.fmin(ca.fmax(p, ca.repmat(ca.DM(lo), 1, k)), ca.repmat(ca.DM(hi), 1, k))
+
+    def grid_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Corners of the spline's grid, shape=(3,) each [m]."""
+        self._spline()
+        glo, ghi, _ = self.__dict__["_grid_box"]
+        return glo, ghi
+
+    def spline_derivatives(self, points: np.ndarray) -> np.ndarray:
+        """The spline's value and partials of order ≤ 3 at grid points, shape=(k, 3) -> shape=(k, 20)
+        (:data:`cxopt.geometry._spline.ORDERS`)."""
+        self._spline()
+        return self.__dict__["_tensor_spline"].derivatives(points)
+
+    @staticmethod
+    def taylor_sd(p, data, order: int = 3):
+        """:meth:`smooth_sd` at ``p`` (SX, shape=(3, 1)) with the spline replaced by its Taylor
+        model of ``order`` (2 or 3) about ȳ = ``data[:3]`` with partials ``data[3:23]``, the grid
+        between corners ``data[23:26]`` and ``data[26:29]`` (the model holds no constant of the
+        mesh); equal to :meth:`smooth_sd` up to derivatives of that order in p where ȳ is the
+        grid point nearest p (:meth:`grid_clamp`)."""
+        pc = ca.fmin(ca.fmax(p, data[23:26]), data[26:29])
+        d = pc - data[:3]
+        pw = [[1.0, d[i], d[i] * d[i], d[i] * d[i] * d[i]] for i in range(3)]
+        model = 0
+        for col, (a, b, c) in enumerate(ORDERS):
+            if a + b + c <= order:
+                model += data[3 + col] * (pw[0][a] * pw[1][b] * pw[2][c] / (_FACT[a] * _FACT[b] * _FACT[c]))
+        e = p - pc
+        return model + ca.sqrt(ca.dot(e, e) + _EPS ** 2) - _EPS
 
     @property
     def smooth_tolerance(self) -> float:

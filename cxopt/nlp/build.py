@@ -249,7 +249,7 @@ def _relax_by_samples(sym, block: Block, margin: float) -> list[tuple[str, str, 
     for k, v in enumerate(sym.variables):
         if v.kind == "joint":
             X[:, k] = Q[:, v.index]
-    f = ca.Function("rows", [sym.x], [block.expr]).map(len(Q))
+    f = sym.taps.close("rows", [sym.x], [block.expr]).map(len(Q))
     low = np.array(f(X.T)).reshape(len(block), len(Q)).min(axis=1)
     out = []
     for i, v in enumerate(low):

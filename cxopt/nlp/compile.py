@@ -62,6 +62,8 @@ class CompiledNLP:
     jit_error: str
     compile_time: float
     geometry: ca.Function
+    nlp: dict = field(default_factory=dict)        # the nlpsol programme (x, p, f, g)
+    oracles: dict = field(default_factory=dict)    # nlpsol's grad_f / jac_g / hess_lag options given
     variants: dict = field(default_factory=dict)   # Ipopt option sets -> solver (same functions)
 
 
@@ -77,37 +79,65 @@ def _solver_options(opts: dict) -> dict:
 
 
 def make_solver(problem, jit: bool) -> CompiledNLP:
-    """Build the Ipopt solver of ``problem`` (compiled functions if ``jit`` and possible)."""
+    """Build the Ipopt solver of ``problem`` (compiled functions if ``jit`` and possible).
+
+    A programme that reads mesh splines (:mod:`cxopt.nlp.taps`) gets its tap data as extra
+    parameters of the SX (and compiled) functions, which Ipopt then calls through MX functions
+    that compute the data at each iterate."""
     lay = problem.layout
     z, g = lay.z(), lay.g()
-    nlp = {"x": z, "p": problem.p, "f": problem.f, "g": g}
+    taps = problem.sym.taps
+    nlp = {"x": z, "p": ca.vertcat(problem.p, taps.symbols) if taps else problem.p, "f": problem.f, "g": g}
     opts = ipopt_options(problem.formulation)
     t0 = time.perf_counter()
     err = ""
-    solver = None
+    oracles = None
     curvature = lay.curvature_mask()
     if jit:
         try:
-            solver = _compiled_solver(nlp, opts, curvature)
+            oracles = _compiled_oracles(nlp, curvature)
         except Exception as exc:  # noqa: BLE001 - any compiler/loader failure means: interpret
             err = f"{type(exc).__name__}: {exc}"
-    used_jit = solver is not None
-    if solver is None:
-        options = _solver_options(opts)
-        if not curvature.all():
+    used_jit = oracles is not None
+    if oracles is None:
+        oracles = {}
+        if taps or not curvature.all():
             funcs = _oracles(nlp, curvature)
-            options["hess_lag"], options["jac_g"] = funcs[4], funcs[3]
-        solver = ca.nlpsol("cxopt_nlp", "ipopt", nlp, options)
+            oracles = {"grad_f": funcs[2], "jac_g": funcs[3], "hess_lag": funcs[4]}
+            if not taps:   # CasADi differentiates f itself, as without a mask
+                del oracles["grad_f"]
+    if taps:
+        nlp, oracles = _with_taps(nlp, oracles, problem.p, taps)
+    solver = ca.nlpsol("cxopt_nlp", "ipopt", nlp, {**_solver_options(opts), **oracles})
     compile_time = time.perf_counter() - t0
     sym = problem.sym
     cons = [sym.link_contact(lk, j) for lk, j in problem.candidates]
     pts = [c.point for c in cons]
     nrm = [c.normal for c in cons]
     dst = [c.distance for c in cons]
-    geometry = ca.Function("contact_geometry", [sym.x],
-                           [ca.horzcat(*pts) if pts else ca.SX(3, 0), ca.horzcat(*nrm) if nrm else ca.SX(3, 0),
-                            ca.horzcat(*dst) if dst else ca.SX(1, 0)], ["x"], ["points", "normals", "distances"])
-    return CompiledNLP(problem, solver, opts, used_jit, err, compile_time, geometry)
+    geometry = taps.close("contact_geometry", [sym.x],
+                          [ca.horzcat(*pts) if pts else ca.SX(3, 0), ca.horzcat(*nrm) if nrm else ca.SX(3, 0),
+                           ca.horzcat(*dst) if dst else ca.SX(1, 0)], ["x"], ["points", "normals", "distances"])
+    return CompiledNLP(problem, solver, opts, used_jit, err, compile_time, geometry, nlp, oracles)
+
+
+def _with_taps(nlp: dict, oracles: dict, p, taps) -> tuple[dict, dict]:
+    """The programme and its oracles as MX functions of (x, p) alone: the tap data, computed
+    from the iterate (:class:`~cxopt.nlp.taps.TapData`), appended to p before each SX or
+    compiled function is called."""
+    z = nlp["x"]
+    X, P = ca.MX.sym("x", z.sparsity()), ca.MX.sym("p", p.sparsity())
+    pe = ca.vertcat(P, taps.values([z, p], [X, P]))
+    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nlp["g"].numel(), 1)
+    f = ca.Function("nlp_f_taps", [z, nlp["p"]], [nlp["f"]])(X, pe)
+    g = ca.Function("nlp_g_taps", [z, nlp["p"]], [nlp["g"]])(X, pe)
+    closed = {
+        "grad_f": ca.Function("nlp_grad_f", [X, P], oracles["grad_f"](X, pe), ["x", "p"], ["f", "grad_f_x"]),
+        "jac_g": ca.Function("nlp_jac_g", [X, P], oracles["jac_g"](X, pe), ["x", "p"], ["g", "jac_g_x"]),
+        "hess_lag": ca.Function("nlp_hess_l", [X, P, lam_f, lam_g], [oracles["hess_lag"](X, pe, lam_f, lam_g)],
+                                ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"]),
+    }
+    return {"x": X, "p": P, "f": f, "g": g}, closed
 
 
 # ---------------------------------------------------------------------------------------------
@@ -152,7 +182,8 @@ def _jacobian(g, x, curvature):
 ORACLES = ("nlp_grad_f", "nlp_jac_g", "nlp_hess_l")   # the compiled ones, by CasADi's names
 
 
-def _compiled_solver(nlp: dict, opts: dict, curvature) -> ca.Function:
+def _compiled_oracles(nlp: dict, curvature) -> dict[str, ca.Function]:
+    """The derivative oracles as compiled C (disk cache), by nlpsol's option names."""
     lib = cache_dir() / f"nlp_{_cache_key(nlp, curvature)}.so"
     if not lib.is_file():
         funcs = _oracles(nlp, curvature)[2:]
@@ -169,12 +200,9 @@ def _compiled_solver(nlp: dict, opts: dict, curvature) -> ca.Function:
             COMPILE_NOTICE(f"cxopt: compiling the NLP's derivatives to C, once ({size // 1000} k CasADi "
                            f"instructions; kept in {lib.parent})")
         _compile(sources, lib)
-    ext = {name: ca.external(name, str(lib)) for name in ORACLES}
-    options = _solver_options(opts)
     # f and g stay SX (cheap, and CasADi differentiates them for its own bookkeeping); the
     # derivatives Ipopt calls every iteration are the compiled ones
-    options.update({"grad_f": ext["nlp_grad_f"], "jac_g": ext["nlp_jac_g"], "hess_lag": ext["nlp_hess_l"]})
-    return ca.nlpsol("cxopt_nlp", "ipopt", nlp, options)
+    return {opt: ca.external(name, str(lib)) for opt, name in zip(("grad_f", "jac_g", "hess_lag"), ORACLES)}
 
 
 def _cache_key(nlp: dict, curvature) -> str:

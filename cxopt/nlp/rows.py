@@ -90,7 +90,7 @@ def obstacle_rows(sym, links: list[str], k: int) -> Rows:
     for lk in links:
         if lk not in sym.spheres:
             continue
-        sd, _ = sym.obstacle_sd(k, sym.centres(lk))
+        sd, _ = sym.obstacle_sd(k, sym.centres(lk), gradient=False)
         r = ca.DM(sym.radii(lk)).T
         exprs.append(softmin((sd - r).T, sym.tau)[0])
         labels.append(lk)
@@ -111,13 +111,13 @@ def payload_pair_rows(sym, a: int, b: int) -> Rows:
         shape = ps[other].shape
         R, t = sym.poses[other]
         if shape.kind == "sphere":
-            sd, _ = sym.payload_sd(one, t)
+            sd, _ = sym.payload_sd(one, t, gradient=False)
             exprs.append(sd[0] - float(shape.radius))
             labels.append(f"{ps[other].name}->{ps[one].name}")
             break
         pts = ca.DM(surface_samples(shape).T)
         world = ca.mtimes(R, pts) + ca.repmat(t, 1, pts.shape[1])
-        sd, _ = sym.payload_sd(one, world)
+        sd, _ = sym.payload_sd(one, world, gradient=False)
         exprs.append(softmin(sd.T, sym.tau)[0])
         labels.append(f"{ps[other].name}->{ps[one].name}")
     return Rows.of(exprs, labels)

@@ -410,11 +410,11 @@ class NLP:
     def _make_solver(self, opts):
         opts["print_level"], opts["sb"] = 0, "yes"
         S = self.compiled.solver
-        nlp = {"x": self.layout.z(), "p": self.problem.p, "f": self.problem.f, "g": self.layout.g()}
-        return ca.nlpsol("cxopt_nlp", "ipopt", nlp, {
-            "ipopt": opts, "print_time": False, "error_on_fail": False, "calc_lam_p": False,
-            "grad_f": S.get_function("nlp_grad_f"), "jac_g": S.get_function("nlp_jac_g"),
-            "hess_lag": S.get_function("nlp_hess_l")})
+        oracles = {opt: S.get_function(name) for opt, name in
+                   (("grad_f", "nlp_grad_f"), ("jac_g", "nlp_jac_g"), ("hess_lag", "nlp_hess_l"))}
+        oracles.update(self.compiled.oracles)
+        return ca.nlpsol("cxopt_nlp", "ipopt", self.compiled.nlp, {
+            "ipopt": opts, "print_time": False, "error_on_fail": False, "calc_lam_p": False, **oracles})
 
     def _run(self, solver, x, z0, ref, st: _Setting, t0, phases) -> NLPResult:
         t_run = time.perf_counter()

@@ -87,7 +87,7 @@ def _clearance_check(nlp):
     blocks = [b for b in nlp.layout.blocks.values() if b.name.startswith(("self[", "obstacle["))]
     if not blocks:
         return lambda x: True
-    f = ca.Function("clearance", [nlp.problem.sym.x], [ca.vertcat(*[b.expr for b in blocks])])
+    f = nlp.problem.sym.taps.close("clearance", [nlp.problem.sym.x], [ca.vertcat(*[b.expr for b in blocks])])
     lb = np.concatenate([b.lb for b in blocks])
     return lambda x: bool(np.all(np.array(f(x)).ravel() >= lb))
 

@@ -24,6 +24,7 @@ from .linkshapes import link_primitives
 from .spheres import link_errors, nlp_sphere_sets
 from ..geometry.pose import quat_to_matrix, quat_to_matrix_ca
 from .smoothmath import box_distance, safe_norm, softmin
+from .taps import N_DATA, Taps
 
 
 @dataclass(frozen=True)
@@ -69,6 +70,8 @@ class SymbolicPoint:
         primitives: link -> exact shapes (:mod:`cxopt.nlp.linkshapes`).
         tau: soft-min temperature [m].
         quality: set by the NLP builder to its surrogate (read by ``QualityAtLeast.smooth``).
+        taps: :class:`~cxopt.nlp.taps.Taps`, the mesh spline reads: expressions that read a mesh
+            hold their data symbols, so functions of them are made by ``taps.close``.
     """
 
     def __init__(self, instance, tau: float = 2e-4, sphere_error: float = 0.002, sphere_fine: float = 0.0005,
@@ -108,6 +111,7 @@ class SymbolicPoint:
         self._centres: dict[str, ca.SX] = {}
         self._contacts: dict[tuple[str, int], LinkContact] = {}
         self._sd_functions: dict[int, ca.Function] = {}
+        self.taps = Taps()   # spline reads of mesh shapes (cxopt.nlp.taps)
 
     # ------------------------------------------------------------------ variables
     @property
@@ -185,17 +189,37 @@ class SymbolicPoint:
             self._sd_functions[key] = ca.Function(f"sd_{len(self._sd_functions)}", [p], [sd, ca.gradient(sd, p)])
         return self._sd_functions[key]
 
-    def shape_sd(self, key, shape, R, t, p_world, cheap: bool = False):
-        """(sd row (1, k), outward gradients in the root frame (3, k)) of ``shape`` placed at
-        (R, t), at world points ``p_world`` shape=(3, k)."""
-        f = self._sd_function(key, shape, cheap).map(p_world.shape[1])
-        sd, grad = f(self.to_local(R, t, p_world))
-        return sd, ca.mtimes(R, grad)
+    def _tapped_sd_function(self, key, shape, gradient: bool) -> ca.Function:
+        """Cached ``(p_local (3,1), tap data (29,1)) -> (sd, ∇sd (3,1))`` of a mesh's smooth
+        distance through its Taylor model (:mod:`cxopt.nlp.taps`): of order 3 when the gradient
+        is read (its second derivatives are then exact too), else of order 2 and sd alone."""
+        key = (key, "tap", gradient)
+        if key not in self._sd_functions:
+            p, d = ca.SX.sym("p", 3, 1), ca.SX.sym("d", N_DATA, 1)
+            sd = shape.taylor_sd(p, d, 3 if gradient else 2)
+            out = [sd, ca.gradient(sd, p)] if gradient else [sd]
+            self._sd_functions[key] = ca.Function(f"sd_{len(self._sd_functions)}", [p, d], out)
+        return self._sd_functions[key]
 
-    def payload_sd(self, j: int, p_world):
-        """Smooth signed distance of payload ``j`` at world points (3, k): (sd (1, k), ∇ (3, k))."""
+    def shape_sd(self, key, shape, R, t, p_world, cheap: bool = False, gradient: bool = True):
+        """(sd row (1, k), outward gradients in the root frame (3, k), or None without
+        ``gradient``) of ``shape`` placed at (R, t), at world points ``p_world`` shape=(3, k). A
+        mesh is read through taps (:attr:`taps`: its spline's data at the points enter as inputs)."""
+        local = self.to_local(R, t, p_world)
+        k = p_world.shape[1]
+        if hasattr(shape, "taylor_sd"):
+            data = self.taps.add(shape, shape.grid_clamp(local))
+            f = self._tapped_sd_function(key, shape, gradient).map(k)
+            sd, grad = f(local, data) if gradient else (f(local, data), None)
+        else:
+            sd, grad = self._sd_function(key, shape, cheap).map(k)(local)
+        return sd, (ca.mtimes(R, grad) if gradient else None)
+
+    def payload_sd(self, j: int, p_world, gradient: bool = True):
+        """Smooth signed distance of payload ``j`` at world points (3, k): (sd (1, k), ∇ (3, k)
+        or None without ``gradient``)."""
         R, t = self.poses[j]
-        return self.shape_sd(("payload", j), self.instance.payloads[j].shape, R, t, p_world)
+        return self.shape_sd(("payload", j), self.instance.payloads[j].shape, R, t, p_world, gradient=gradient)
 
     def obstacle_pose(self, k: int):
         """(R, t) of obstacle ``k`` in the root frame (fixed to the hand or to a payload)."""
@@ -207,9 +231,9 @@ class SymbolicPoint:
         R, t = self.poses[j]
         return ca.mtimes(R, R0), ca.mtimes(R, t0) + t
 
-    def obstacle_sd(self, k: int, p_world):
+    def obstacle_sd(self, k: int, p_world, gradient: bool = True):
         R, t = self.obstacle_pose(k)
-        return self.shape_sd(("obstacle", k), self.instance.obstacles[k].shape, R, t, p_world)
+        return self.shape_sd(("obstacle", k), self.instance.obstacles[k].shape, R, t, p_world, gradient=gradient)
 
     # ------------------------------------------------------------------ exact link shapes
     def has_shape(self, link: str) -> bool:
@@ -259,7 +283,7 @@ class SymbolicPoint:
         if key not in self._contacts:
             C = self.centres(link)
             r = ca.DM(self.radii(link)).T
-            sd, _ = self.payload_sd(j, C)
+            sd, _ = self.payload_sd(j, C, gradient=False)
             dist, w = softmin((sd - r).T, self.tau)
             # point and normal from one payload gradient, at the weighted centre: the surrogate
             # rows then differentiate one sd evaluation per link, not one per sphere
