@@ -18,7 +18,7 @@ from .shape import Shape
 
 _GRIDS: dict[str, np.ndarray] = {}  # in-memory cache of sampled grids, by content hash
 _EPS = 1e-4  # [m] smoothing of the distance to the grid beyond it (0 on the grid)
-_FACT = (1, 1, 2, 6)
+_FACT = (1, 1, 2, 6)  # k! for the Taylor terms of order k ≤ 3
 
 
 def _load(path: Path, scale: np.ndarray, source: str):
@@ -225,7 +225,7 @@ class TriangleMesh(Shape):
         return spline + ca.sqrt(ca.dot(e, e) + _EPS ** 2) - _EPS
 
     # the same distance for the NLP, read through taps (cxopt.nlp.taps): the spline's
-    # third-order Taylor model about data points ȳ, exact where the caller sets ȳ = clamp(p)
+    # Taylor model about data points ȳ, exact where the caller sets ȳ = clamp(p)
     def grid_clamp(self, p):
         """The nearest grid point of ``p`` (SX/MX/DM, shape=(3, k)), where the spline is read."""
         lo, hi = self.grid_bounds()

@@ -106,6 +106,14 @@ class TapData(ca.Callback):
         ca.Callback.__init__(self)
         self.layout = layout
         self._n = sum(k for _, k in layout)
+        rows: dict[int, list[int]] = {}      # rows of each shape's points: one spline call per shape
+        shapes: dict[int, object] = {}
+        start = 0
+        for shape, k in layout:
+            rows.setdefault(id(shape), []).extend(range(start, start + k))
+            shapes[id(shape)] = shape
+            start += k
+        self._groups = [(shapes[i], np.array(r, dtype=int)) for i, r in rows.items()]
         self._memo: dict[bytes, ca.DM] = {}
         self.construct(name, {"enable_fd": False})
 
@@ -155,17 +163,3 @@ class TapData(ca.Callback):
             out[rows, 23:26], out[rows, 26:29] = lo, hi
         return out.reshape(-1)
 
-    @property
-    def _groups(self) -> list[tuple[object, np.ndarray]]:
-        groups = self.__dict__.get("_groups_cache")
-        if groups is None:
-            rows: dict[int, list[int]] = {}
-            shapes: dict[int, object] = {}
-            start = 0
-            for shape, k in self.layout:
-                rows.setdefault(id(shape), []).extend(range(start, start + k))
-                shapes[id(shape)] = shape
-                start += k
-            groups = [(shapes[i], np.array(r, dtype=int)) for i, r in rows.items()]
-            self.__dict__["_groups_cache"] = groups
-        return groups
