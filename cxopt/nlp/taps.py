@@ -33,7 +33,8 @@ class Taps:
 
     def __init__(self):
         self._items: list[tuple[object, ca.SX, ca.SX, int]] = []   # (shape, data (29, k), points (3, k), level)
-        self._data: dict[int, TapData] = {}   # per level; kept alive here (CasADi holds callbacks by reference)
+        # every callback made, kept alive here: CasADi functions hold callbacks by reference only
+        self._data: list[TapData] = []
 
     def __bool__(self) -> bool:
         return bool(self._items)
@@ -74,9 +75,11 @@ class Taps:
             items = self._of(lv)
             where = ca.Function(f"tap_points_{lv}", [*inputs, *syms], [ca.vertcat(*[ca.vec(p) for _, _, p, _ in items])])
             layout = [(shape, p.shape[1]) for shape, _, p, _ in items]
-            if lv not in self._data or self._data[lv].layout != layout:
-                self._data[lv] = TapData(f"tap_data_{lv}", layout)
-            vals.append(self._data[lv](where(*args, *vals)))
+            data = next((d for d in self._data if d.layout == layout), None)
+            if data is None:   # a new level, or taps added since an earlier function was made
+                data = TapData(f"tap_data_{lv}", layout)
+                self._data.append(data)
+            vals.append(data(where(*args, *vals)))
             syms.append(self._symbols(lv))
         return ca.vertcat(*vals)
 
