@@ -66,3 +66,19 @@ def test_retry_options(tmp_path):
     path = tmp_path / "noretry.toml"
     path.write_text("[ipopt_retry]\n")
     assert load_formulation(path).ipopt_retry == {}            # an empty table: no retry
+
+
+def test_mesh_options_go_over_the_others(tmp_path):
+    form = load_formulation("optimal")
+    assert form.ipopt_for(False) == form.ipopt
+    assert form.ipopt_for(True) == {**form.ipopt, **form.ipopt_mesh}
+    assert form.retry_for(True) == {**form.ipopt_retry, **form.ipopt_retry_mesh}
+    assert form.retry_for(False) == form.ipopt_retry
+    assert dataclasses.replace(form, ipopt_mesh={}, ipopt_retry_mesh={}).key == form.key
+    path = tmp_path / "plain.toml"
+    path.write_text("[ipopt]\nmax_iter = 10\n")
+    plain = load_formulation(path)
+    assert plain.ipopt_for(True) == plain.ipopt_for(False) == {"max_iter": 10}
+    path.write_text("[ipopt_mesh]\nprint_level = 5\n")
+    with pytest.raises(FormulationError, match="ipopt_mesh.print_level"):
+        load_formulation(path)

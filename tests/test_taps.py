@@ -112,3 +112,14 @@ def test_mesh_derivatives_match_finite_differences(meshy):
     _check_derivatives(nlp, [("thumb_distal", 0), ("index_distal", 0)], seed=6)
     geo = nlp.compiled.geometry(_point(nlp, [("thumb_distal", 0)], seed=6)[0][:nlp.problem.sym.n])
     assert all(np.all(np.isfinite(np.asarray(o))) for o in geo)
+
+
+def test_a_mesh_programme_solves_with_the_mesh_options(meshy):
+    nlp = build_nlp(meshy, "optimal", jit=False)
+    form = nlp.formulation
+    assert nlp.reads_mesh and form.ipopt_mesh
+    assert nlp.compiled.ipopt_options["mu_strategy"] == form.ipopt_mesh["mu_strategy"]
+    assert nlp.compiled.ipopt_options["max_iter"] == form.ipopt_mesh["max_iter"]
+    primitive = build_nlp(load_instance("paper_utah_mit_sphere"), "optimal", jit=False)
+    assert not primitive.reads_mesh
+    assert primitive.compiled.ipopt_options["mu_strategy"] == form.ipopt["mu_strategy"]

@@ -67,9 +67,11 @@ class CompiledNLP:
     variants: dict = field(default_factory=dict)   # Ipopt option sets -> solver (same functions)
 
 
-def ipopt_options(form) -> dict:
+def ipopt_options(form, mesh: bool = False) -> dict:
+    """The Ipopt options of a first solve under ``form`` (``mesh``: of a programme that reads a
+    mesh, :meth:`~cxopt.nlp.formulation.Formulation.ipopt_for`)."""
     opts = dict(IPOPT_DEFAULTS)
-    opts.update(form.ipopt)
+    opts.update(form.ipopt_for(mesh))
     opts["print_level"], opts["sb"] = 0, "yes"
     return opts
 
@@ -88,7 +90,7 @@ def make_solver(problem, jit: bool) -> CompiledNLP:
     z, g = lay.z(), lay.g()
     taps = problem.sym.taps
     nlp = {"x": z, "p": ca.vertcat(problem.p, taps.symbols) if taps else problem.p, "f": problem.f, "g": g}
-    opts = ipopt_options(problem.formulation)
+    opts = ipopt_options(problem.formulation, bool(taps))
     t0 = time.perf_counter()
     err = ""
     oracles = None

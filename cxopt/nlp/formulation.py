@@ -2,9 +2,10 @@
 
 A formulation names, for each set of the paper's eq. (2), whether it is a hard constraint, an
 elastic penalty or absent; what the objective is; its weights; how the active contact set is
-chosen; and Ipopt options. Files live in :func:`cxopt.paths.formulations_dir` (``<name>.toml``
-with its maths in ``<name>.md`` beside it). Every key is checked: a bad file raises
-:class:`~cxopt.errors.FormulationError` naming the file and the key.
+chosen; and Ipopt options (with overrides for programmes that read a mesh). Files live in
+:func:`cxopt.paths.formulations_dir` (``<name>.toml`` with its maths in ``<name>.md`` beside it).
+Every key is checked: a bad file raises :class:`~cxopt.errors.FormulationError` naming the file
+and the key.
 """
 
 from __future__ import annotations
@@ -88,16 +89,29 @@ class Formulation:
     ipopt: dict = field(default_factory=dict)
     # options of one retry from the same start when the first solve fails (empty: no retry)
     ipopt_retry: dict = field(default_factory=lambda: dict(RETRY_DEFAULT))
+    # over ipopt / ipopt_retry in a programme that reads a mesh (its spline through taps)
+    ipopt_mesh: dict = field(default_factory=dict)
+    ipopt_retry_mesh: dict = field(default_factory=dict)
 
     @property
     def key(self) -> str:
         """Content hash of what shapes the compiled programme (weights and Ipopt options are
         solve-time parameters): two formulations with the same key share a compiled NLP."""
         d = asdict(self)
-        for k in ("path", "name", "description", "weights", "ipopt", "ipopt_retry", "quality_floor"):
+        for k in ("path", "name", "description", "weights", "ipopt", "ipopt_retry", "ipopt_mesh",
+                  "ipopt_retry_mesh", "quality_floor"):
             d.pop(k)
         d["smoothing"].pop("complementarity")
         return hashlib.sha1(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+    def ipopt_for(self, mesh: bool) -> dict:
+        """Ipopt options of a first solve; ``mesh``: the programme reads a mesh."""
+        return {**self.ipopt, **self.ipopt_mesh} if mesh else dict(self.ipopt)
+
+    def retry_for(self, mesh: bool) -> dict:
+        """Options of the retry after a failed first solve (over :meth:`ipopt_for`'s; empty: no
+        retry); ``mesh``: the programme reads a mesh."""
+        return {**self.ipopt_retry, **self.ipopt_retry_mesh} if mesh else dict(self.ipopt_retry)
 
     @property
     def free_contacts(self) -> bool:
@@ -131,7 +145,8 @@ def load_formulation(name_or_path: "str | Path | Formulation") -> Formulation:
         return name_or_path
     path = resolve_formulation_path(name_or_path)
     top = Table(load_toml(path, FormulationError), path, "", FormulationError)
-    top.allow("name", "description", "contacts", "sets", "objective", "weights", "smoothing", "ipopt", "ipopt_retry")
+    top.allow("name", "description", "contacts", "sets", "objective", "weights", "smoothing", "ipopt", "ipopt_retry",
+               "ipopt_mesh", "ipopt_retry_mesh")
     contacts = top.table("contacts", {})
     contacts.allow("choose")
     sets = top.table("sets", {})
@@ -151,7 +166,8 @@ def load_formulation(name_or_path: "str | Path | Formulation") -> Formulation:
         quality=sets.str("quality", d.quality, choices=QUALITY_MODES),
         quality_floor=objective.num("quality_floor", d.quality_floor, nonnegative=True),
         weights=w, smoothing=s, ipopt=_ipopt(top.table("ipopt", {})),
-        ipopt_retry=_ipopt(top.table("ipopt_retry", dict(RETRY_DEFAULT))))
+        ipopt_retry=_ipopt(top.table("ipopt_retry", dict(RETRY_DEFAULT))),
+        ipopt_mesh=_ipopt(top.table("ipopt_mesh", {})), ipopt_retry_mesh=_ipopt(top.table("ipopt_retry_mesh", {})))
     if form.quality == "off" and form.weights.proximity == 0.0 and form.singularity != "barrier":
         top.fail("weights.proximity", "with sets.quality = \"off\" the objective is empty: give a proximity weight")
     return form

@@ -75,6 +75,12 @@ class NLP:
         return self.problem.layout
 
     @property
+    def reads_mesh(self) -> bool:
+        """The programme reads a mesh's distance (through taps): the formulation's
+        ``ipopt_mesh`` / ``ipopt_retry_mesh`` options apply."""
+        return bool(self.problem.sym.taps)
+
+    @property
     def block_names(self) -> list[str]:
         return list(self.layout.blocks)
 
@@ -317,9 +323,10 @@ class NLP:
         return res
 
     def _retry(self, res: NLPResult, st: _Setting, options, x, z0, ref, t0, phases) -> NLPResult:
-        """One retry from the same start with the formulation's ``ipopt_retry`` options when a
-        fixed-contact solve failed in Ipopt (not for statuses decided before Ipopt ran)."""
-        retry = self.formulation.ipopt_retry
+        """One retry from the same start with the formulation's ``ipopt_retry`` options (with
+        ``ipopt_retry_mesh`` over them when :attr:`reads_mesh`) when a fixed-contact solve
+        failed in Ipopt (not for statuses decided before Ipopt ran)."""
+        retry = self.formulation.retry_for(self.reads_mesh)
         if res.success or not retry or res.status in (CONSTANT_INFEASIBLE, NO_CONTACTS):
             return res
         phases[-1]["phase"] = "fixed (first try)"
@@ -394,13 +401,14 @@ class NLP:
     def _solver(self, options):
         from .compile import ipopt_options
 
+        mesh = self.reads_mesh
         if not options:
-            if self.formulation.ipopt == self.problem.formulation.ipopt:
+            if self.formulation.ipopt_for(mesh) == self.problem.formulation.ipopt_for(mesh):
                 return self.compiled.solver
             if self._default_solver is None:
-                self._default_solver = self._make_solver(ipopt_options(self.formulation))
+                self._default_solver = self._make_solver(ipopt_options(self.formulation, mesh))
             return self._default_solver
-        opts = ipopt_options(self.formulation)
+        opts = ipopt_options(self.formulation, mesh)
         opts.update(options)
         key = repr(sorted(opts.items()))
         if key not in self.compiled.variants:
