@@ -34,35 +34,37 @@ class TensorSpline:
         # per axis: polynomial coefficients of the 4 basis functions alive on each interval,
         # shape=(n_intervals, 4 basis, 4 powers) in u = x − t[i]
         self._poly = [_interval_polynomials(t, n) for t, n in zip(self.t, self.n)]
+        # a point's 4×4×4 coefficient block as flat indices: its corner's plus these
+        self._flat = np.ascontiguousarray(self.c).ravel()
+        o = np.arange(4)
+        n1, n2 = self.n[1], self.n[2]
+        self._block = (o[:, None, None] * n1 * n2 + o[None, :, None] * n2 + o[None, None, :]).ravel()
+        self._orders = tuple(np.array([o[ax] for o in ORDERS]) for ax in range(3))
 
     def derivatives(self, points: np.ndarray) -> np.ndarray:
         """Value and partial derivatives (:data:`ORDERS`) at ``points``, shape=(K, 3) -> shape=(K, 20)."""
         P = np.atleast_2d(np.asarray(points, float))
         K = len(P)
-        idx, basis = [], []
+        basis, corner = [], 0
+        d = np.zeros((K, 4, 4))     # d^r/du^r of (1, u, u², u³), r = 0..3: shape=(K, 4 orders, 4 powers)
+        d[:, 0, 0], d[:, 1, 1], d[:, 2, 2], d[:, 3, 3] = 1.0, 1.0, 2.0, 6.0
         for ax in range(3):
             t, n = self.t[ax], self.n[ax]
             i = np.clip(np.searchsorted(t, P[:, ax], side="right") - 1, 3, n - 1)
             u = P[:, ax] - t[i]
-            one, zero = np.ones(K), np.zeros(K)
-            # d^r/du^r of (1, u, u², u³), r = 0..3: shape=(K, 4 orders, 4 powers)
-            d = np.stack([np.stack([one, u, u * u, u * u * u], axis=1),
-                          np.stack([zero, one, 2 * u, 3 * u * u], axis=1),
-                          np.stack([zero, zero, 2 * one, 6 * u], axis=1),
-                          np.stack([zero, zero, zero, 6 * one], axis=1)], axis=1)
+            d[:, 0, 1], d[:, 0, 2], d[:, 0, 3] = u, u * u, u * u * u
+            d[:, 1, 2], d[:, 1, 3] = 2 * u, 3 * u * u
+            d[:, 2, 3] = 6 * u
             coef = self._poly[ax][i - 3]                                          # (K, 4 basis, 4 powers)
             basis.append(np.matmul(d, coef.transpose(0, 2, 1)))                   # (K, 4 orders, 4 basis)
-            idx.append(i - 3)
-        o = np.arange(4)
-        block = self.c[(idx[0][:, None, None, None] + o[None, :, None, None]),
-                       (idx[1][:, None, None, None] + o[None, None, :, None]),
-                       (idx[2][:, None, None, None] + o[None, None, None, :])]      # (K, 4x, 4y, 4z)
+            corner = corner * n + (i - 3)
+        block = self._flat[corner[:, None] + self._block]                          # (K, 4x·4y·4z)
         # contract z, then y, then x: T[k, rx, ry, rz] = Σ block · Bx[rx] By[ry] Bz[rz]
         T = np.matmul(block.reshape(K, 16, 4), basis[2].transpose(0, 2, 1))       # (K, 4x·4y, rz)
         T = np.matmul(basis[1], T.reshape(K, 4, 4, 4).transpose(0, 2, 1, 3).reshape(K, 4, 16))  # (K, ry, 4x·rz)
         T = np.matmul(basis[0], T.reshape(K, 4, 4, 4).transpose(0, 2, 1, 3).reshape(K, 4, 16))  # (K, rx, ry·rz)
-        T = T.reshape(K, 4, 4, 4)
-        return np.stack([T[:, a, b, c] for a, b, c in ORDERS], axis=1)
+        a, b, c = self._orders
+        return T.reshape(K, 4, 4, 4)[:, a, b, c]
 
 
 def _interval_polynomials(t: np.ndarray, n: int) -> np.ndarray:

@@ -117,7 +117,7 @@ class TapData(ca.Callback):
             shapes[id(shape)] = shape
             start += k
         self._groups = [(shapes[i], np.array(r, dtype=int)) for i, r in rows.items()]
-        self._memo: dict[bytes, ca.DM] = {}
+        self._memo: dict[bytes, np.ndarray] = {}
         self.construct(name, {"enable_fd": False})
 
     def get_n_in(self):
@@ -143,16 +143,22 @@ class TapData(ca.Callback):
         out = ca.MX.sym("out", N_DATA * self._n, 1)
         return ca.Function(name, [x, out], [ca.MX(N_DATA * self._n, 3 * self._n)], inames, onames, opts)
 
-    def eval(self, arg):
-        x = np.asarray(arg[0], float).reshape(-1)
+    # CasADi's buffer interface: the arguments and results as memoryviews of its own memory (no
+    # DM built or read: ~18 k numbers a call on the Allegro with 617 sphere centres)
+    def has_eval_buffer(self):
+        return True
+
+    def eval_buffer(self, arg, res):
+        x = np.frombuffer(arg[0], dtype=np.float64)
         key = x.tobytes()
         out = self._memo.get(key)
         if out is None:
-            out = ca.DM(self.evaluate(x))
+            out = self.evaluate(x)
             if len(self._memo) >= 4:
                 self._memo.pop(next(iter(self._memo)))
             self._memo[key] = out
-        return [out]
+        np.frombuffer(res[0], dtype=np.float64)[:] = out
+        return 0
 
     def evaluate(self, x: np.ndarray) -> np.ndarray:
         """Data of every point, shape=(N_DATA * n,), from points ``x``, shape=(3 * n,); one spline
