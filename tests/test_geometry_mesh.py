@@ -190,3 +190,20 @@ def test_ycb_mesh():
     assert np.array_equal(dd < 0, winding_inside(p, m.vertices, m.faces))
     q = m.band_points(800, seed=4)
     assert np.max(np.abs(m.smooth_sd_eval(q) - m.sd(q))) <= m.smooth_tolerance < 5e-3
+
+
+@pytest.mark.parametrize("name", ["ball.obj", "brick.stl", "peanut"])
+def test_sd_lower_bound_is_below_the_exact_sd(files, name):
+    """The broad phase's bound (the nearest grid node's exact sd less the distance to it) never
+    exceeds the exact sd, inside, near, far and beyond the grid, and is within √3·h/2 of it
+    near the surface."""
+    m = TriangleMesh(PEANUT if name == "peanut" else files / name)
+    rng = np.random.default_rng(0)
+    lo, hi = m.aabb()
+    near = m.band_points(600, seed=1)
+    wide = rng.uniform(lo - 0.1, hi + 0.1, size=(600, 3))
+    beyond = rng.uniform(lo - 1.0, hi + 1.0, size=(100, 3))
+    for p in (near, wide, beyond):
+        assert np.all(m.sd_lower_bound(p) <= m.sd(p) + 1e-12)
+    h = m.resolution
+    assert np.all(m.sd(near) - m.sd_lower_bound(near) <= 2 * np.sqrt(3) * h / 2 + 1e-12)

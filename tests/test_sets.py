@@ -23,6 +23,7 @@ from cxopt.sets import (
     QualityAtLeast,
     instance_sets,
 )
+from cxopt.sets.contacts import covering_balls
 from cxopt.sets.parts import adjacent, hand_parts
 from cxopt.sets.verify import Verifier
 
@@ -341,3 +342,41 @@ def test_quality_set_and_verification(paper):
     assert max(-d.distance for d in ver.penetrating) == pytest.approx(ver.max_penetration)
     alone = Verifier(paper).verify(one)
     assert "quality" in alone.kinds and alone.reasons[alone.kinds.index("quality")].startswith("no force closure")
+
+
+@pytest.mark.parametrize("name", ["allegro_sphere", "paper_utah_mit_sphere"])
+def test_covering_balls_contain_every_collision_object(name):
+    """The broad phase's balls contain their object: points sampled in each object's local box
+    (in the sphere, for a sphere) lie in some ball."""
+    hand = load_instance(name).hand
+    rng = np.random.default_rng(0)
+    for obj in hand.collision_model.geometryObjects:
+        centres, radii = covering_balls(obj)
+        geom = obj.geometry
+        geom.computeLocalAABB()
+        lo, hi = np.array(geom.aabb_local.min_), np.array(geom.aabb_local.max_)
+        p = lo + (hi - lo) * rng.random((3000, 3))
+        if isinstance(geom, coal.Sphere):
+            p = p[np.linalg.norm(p, axis=1) <= geom.radius]
+        p = p @ np.asarray(obj.placement.rotation).T + obj.placement.translation
+        gap = np.linalg.norm(p[:, None, :] - centres[None], axis=2) - radii[None]
+        assert gap.min(axis=1).max() <= 1e-12, obj.name
+        assert radii.max() <= np.linalg.norm(hi - lo) / 2 + 1e-12      # no worse than one ball
+
+
+def test_mesh_broad_phase_keeps_every_link_within_reach():
+    """On a mesh payload, ``distances_at(..., upto)`` leaves links out before coal's query when
+    the mesh's lower bound puts them beyond ``upto``: the same links and distances as the full
+    query filtered by ``upto``, over random configurations."""
+    inst = load_instance("allegro_mesh")
+    finder, full = ContactFinder(inst), ContactFinder(inst)
+    full._bounded = {0: False}                      # no broad phase: every link to coal
+    culled = 0
+    for cfg in _random_cfgs(inst, 30, seed=3):
+        for upto in (0.004, 0.012, 0.03):
+            got = finder.distances_at(cfg.data, cfg.payload_placement(0), finder.links, 0, upto=upto)
+            want = full.distances_at(cfg.data, cfg.payload_placement(0), full.links, 0, upto=upto)
+            assert [(d.link, d.distance) for d in got] == [(d.link, d.distance) for d in want]
+            culled += len(finder.links) - len(finder._maybe_within(
+                cfg.data, cfg.payload_placement(0), tuple(finder.links), 0, upto))
+    assert culled > 0

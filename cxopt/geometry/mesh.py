@@ -196,6 +196,21 @@ class TriangleMesh(Shape):
         _GRIDS[key] = values
         return axes, values
 
+    def sd_lower_bound(self, p: np.ndarray) -> np.ndarray:
+        """sd(n) − |p − n| at the nearest grid node n (:meth:`grid`, exact sd at the nodes): a
+        lower bound, since a signed distance is 1-Lipschitz; within ~√3·h/2 of the exact value on
+        the fine grid (h = 2 mm by default), looser in the far field and beyond the grid."""
+        lattice = self.__dict__.get("_lattice")
+        if lattice is None:
+            axes, values = self.grid()
+            lattice = (axes, [0.5 * (a[1:] + a[:-1]) for a in axes], values)
+            self.__dict__["_lattice"] = lattice
+        axes, mids, values = lattice
+        p = np.atleast_2d(np.asarray(p, dtype=float))
+        idx = [np.searchsorted(m, p[:, ax]) for ax, m in enumerate(mids)]       # the nearest node per axis
+        gap2 = sum((p[:, ax] - a[i]) ** 2 for ax, (a, i) in enumerate(zip(axes, idx)))
+        return values[idx[0], idx[1], idx[2]] - np.sqrt(gap2)
+
     def _spline(self) -> ca.Function:
         f = self.__dict__.get("_spline_fn")
         if f is None:

@@ -52,6 +52,12 @@ class Shape(ABC):
     def to_dict(self) -> dict:
         """Grasp-file fields of the shape: ``shape``, ``size`` (and ``vertices``/``mesh``/``scale``)."""
 
+    def sd_lower_bound(self, p: np.ndarray) -> np.ndarray | None:
+        """A lower bound [m] on :meth:`sd` at local points ``p``, shape=(N, 3) -> shape=(N,),
+        cheaper than the exact query, for a broad phase; None where the shape offers none (its
+        exact coal query is cheap already)."""
+        return None
+
     # Largest |smooth_sd - sd| [m] within `smooth_band` [m] of the surface (0 where exact).
     smooth_tolerance: float = 0.0
     smooth_band: float = 0.02

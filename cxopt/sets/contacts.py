@@ -17,6 +17,10 @@ import numpy as np
 from ..grasp import Contact
 from .parts import PairSet
 
+# [m] a link is left out of a query ``upto`` a distance when a lower bound on its distance
+# exceeds that distance by more than this (coal's own distances are far more accurate)
+CULL_MARGIN = 1e-4
+
 
 @dataclass(frozen=True)
 class LinkDistance:
@@ -43,6 +47,8 @@ class ContactFinder:
         self._geo = hand.link_geometries
         self.links = [lk for lk in (links or hand.links) if lk in self._geo]
         self._groups: dict[tuple[tuple[str, ...], int], PairSet] = {}
+        self._bounded: dict[int, bool] = {}
+        self._ball_cache: dict[tuple[str, ...], tuple] = {}
 
     def _group(self, links: tuple[str, ...], j: int) -> PairSet:
         """One pair set for every collision object of ``links`` against payload ``j`` (cached)."""
@@ -59,6 +65,10 @@ class ContactFinder:
         placements taken from ``data`` (a ``pin.Data`` after forward kinematics): one coal call.
         Links farther than ``upto`` [m] are left out."""
         links = tuple(links)
+        if np.isfinite(upto):
+            links = self._maybe_within(data, placement, links, j, upto)
+            if not links:
+                return []
         results = self._group(links, j).place(data, [placement]).distances()
         out, k = [], 0
         for lk in links:
@@ -68,6 +78,40 @@ class ContactFinder:
             if res.min_distance <= upto:
                 out.append(_link_distance(lk, j, res, placement))
         return out
+
+    def _maybe_within(self, data, placement, links: tuple[str, ...], j: int, upto: float) -> tuple[str, ...]:
+        """The ``links`` that may lie within ``upto`` [m] of payload ``j``: a broad phase for
+        payloads whose shape bounds its distance more cheaply than coal's exact query
+        (:meth:`~cxopt.geometry.shape.Shape.sd_lower_bound`, e.g. meshes): a link whose covering
+        balls (:func:`covering_balls`) all lie farther than ``upto`` + :data:`CULL_MARGIN` is
+        left out, which coal's distance would have done too."""
+        shape = self.instance.payloads[j].shape
+        if j not in self._bounded:
+            self._bounded[j] = shape.sd_lower_bound(np.zeros((1, 3))) is not None
+        if not self._bounded[j]:
+            return links
+        joints, which, centres, radii, owner = self._balls(links)
+        R = np.array([data.oMi[i].rotation for i in joints])
+        t = np.array([data.oMi[i].translation for i in joints])
+        world = np.einsum("kab,kb->ka", R[which], centres) + t[which]
+        local = (world - placement.translation) @ placement.rotation
+        near = shape.sd_lower_bound(local) - radii <= upto + CULL_MARGIN
+        keep = set(owner[near].tolist())
+        return tuple(lk for i, lk in enumerate(links) if i in keep)
+
+    def _balls(self, links: tuple[str, ...]):
+        """Covering balls of ``links``' collision objects (cached): the joints they move with,
+        per ball its joint's index in those, centre in the joint frame shape=(k, 3) [m], radius
+        shape=(k,) [m] and link's index in ``links``."""
+        if links not in self._ball_cache:
+            objects = self.instance.hand.collision_model.geometryObjects
+            rows = [(objects[g].parentJoint, c, r, i) for i, lk in enumerate(links) for g in self._geo[lk]
+                    for c, r in zip(*covering_balls(objects[g]))]
+            joints = sorted({row[0] for row in rows})
+            self._ball_cache[links] = (joints, np.array([joints.index(row[0]) for row in rows]),
+                                       np.array([row[1] for row in rows]), np.array([row[2] for row in rows]),
+                                       np.array([row[3] for row in rows]))
+        return self._ball_cache[links]
 
     def link_distance(self, cfg, link: str, j: int) -> LinkDistance:
         """The smallest signed distance of ``link`` to payload ``j`` at ``cfg``."""
@@ -87,6 +131,30 @@ class ContactFinder:
                  payloads: list[int] | None = None) -> list[LinkDistance]:
         """The (link, payload) distances ≤ ``tolerance`` [m]: the contacts, one per pair."""
         return [d for d in self.distances(cfg, links, payloads) if d.distance <= tolerance]
+
+
+def covering_balls(obj) -> tuple[np.ndarray, np.ndarray]:
+    """Balls whose union contains a collision object (``pin.GeometryObject``): centres in its
+    joint's frame shape=(k, 3) [m], radii shape=(k,) [m]. A sphere is its own ball; any other
+    shape's local bounding box is cut along its longest side into k ≈ longest / second-longest
+    equal parts, each in the ball through its corners (a 20×20×54 mm phalanx: 3 balls of 16.6 mm
+    instead of one of 30.3 mm)."""
+    import coal
+
+    geom, M = obj.geometry, obj.placement
+    if isinstance(geom, coal.Sphere):
+        return np.array([M.translation]), np.array([geom.radius])
+    geom.computeLocalAABB()
+    lo, hi = np.array(geom.aabb_local.min_), np.array(geom.aabb_local.max_)
+    size = hi - lo
+    order = np.argsort(size)[::-1]
+    k = int(np.clip(np.ceil(size[order[0]] / max(size[order[1]], 1e-9)), 1, 16))
+    part = size.copy()
+    part[order[0]] /= k
+    steps = (np.arange(k) + 0.5)[:, None] * part[order[0]] * np.eye(3)[order[0]]
+    centres = lo + 0.5 * part * (np.arange(3) != order[0]) + steps
+    world = centres @ np.asarray(M.rotation).T + np.asarray(M.translation)
+    return world, np.full(k, 0.5 * float(np.linalg.norm(part)))
 
 
 def _link_distance(link: str, j: int, res, placement) -> LinkDistance:
