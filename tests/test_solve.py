@@ -275,3 +275,48 @@ def test_reported_grasps_are_distinct(report):
     for a in dup:
         assert a.passed and not a.verified and f"(start {a.duplicate_of})" in a.reasons[-1]
         assert same_grasp(grasp_point(a.grasp), kept[a.duplicate_of])
+
+
+def test_a_failed_palm_start_is_solved_once_more_without_the_palm(paper):
+    """A start that fails with a palm contact is solved once more without it (when every payload
+    keeps two contacts); the attempt reports the second solve with both solves' time and
+    iterations, and the grasp record the first. A verified start, one without a palm contact
+    and one left with a single contact are solved once."""
+    from dataclasses import replace
+    from types import SimpleNamespace as NS
+
+    from cxopt.pipeline.run import Attempt, Pipeline
+    from cxopt.sets import hand_parts
+    from cxopt.sets.parts import PALM
+
+    palm = hand_parts(paper.hand)[PALM][0]
+    pipe = Pipeline(paper, "optimal", 1, 0)
+    start = pipe.starts[0]
+    fingers = tuple(NS(link=lk, payload=0) for lk in ("thumb_distal", "index_distal"))
+    calls = []
+
+    def fake(i, contacts, verified_first=False):
+        calls.append(tuple(c.link for c in contacts))
+        ok = len(calls) > 1 or verified_first
+        solver = {"active_contacts": [c.link for c in contacts], "iterations": 10 * len(calls), "time": 0.5}
+        return Attempt(i, "Solve_Succeeded" if ok else "Maximum_Iterations_Exceeded", ok, 10 * len(calls), 0.5,
+                       ok, [] if ok else ["Ipopt: Maximum_Iterations_Exceeded"], 0.2 if ok else 0.0, 1.0,
+                       NS(solver=solver), 0.1)
+
+    pipe._attempt = fake
+    pipe.starts[0] = replace(start, contacts=(NS(link=palm, payload=0), *fingers))
+    a = pipe.attempt(0, loads=False)
+    assert calls == [(palm, "thumb_distal", "index_distal"), ("thumb_distal", "index_distal")]
+    assert a.verified and (a.iterations, a.time, a.verify_time) == (30, 1.0, 0.2)
+    assert a.grasp.solver["first_try"] == {"active_contacts": [palm, "thumb_distal", "index_distal"],
+                                           "status": "Maximum_Iterations_Exceeded", "iterations": 10,
+                                           "time": 0.5, "reasons": ["Ipopt: Maximum_Iterations_Exceeded"]}
+    assert (a.grasp.solver["iterations"], a.grasp.solver["time"]) == (30, 1.0)
+    for contacts, first_ok in (((NS(link=palm, payload=0), *fingers), True),       # verified: once
+                               (fingers, False),                                    # no palm contact
+                               ((NS(link=palm, payload=0), fingers[0]), False)):    # one contact left
+        calls.clear()
+        pipe._attempt = lambda i, c, ok=first_ok: fake(i, c, verified_first=ok)
+        pipe.starts[0] = replace(start, contacts=contacts)
+        pipe.attempt(0, loads=False)
+        assert len(calls) == 1

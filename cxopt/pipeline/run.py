@@ -15,7 +15,8 @@ approximate box-like links to 2 mm; exact Q then misses such a contact, and one 
 penetrates) is solved again from itself with those links' distance rows shifted by
 −(exact − smooth) (:meth:`cxopt.nlp.solve.NLP.solve` ``offsets``), then verified again, at most
 ``REFINE_ROUNDS`` times; so is a solution at Ipopt's iteration limit that has no fault on exact
-geometry. :class:`Pipeline` solves one start at a time (what ``cxopt batch`` distributes);
+geometry. A start that fails with a palm contact among its active contacts is solved once more
+without it. :class:`Pipeline` solves one start at a time (what ``cxopt batch`` distributes);
 :func:`run` loops over the starts and removes duplicates.
 """
 
@@ -30,7 +31,8 @@ from ..cxspace import CXSpace
 from ..grasp import Grasp, make_grasp
 from ..instance import Instance, load_instance
 from ..nlp.build import build_nlp
-from ..sets import as_contacts
+from ..sets import as_contacts, hand_parts
+from ..sets.parts import PALM
 from ..sets.verify import Verifier
 from .distinct import grasp_point, representatives
 from .loads import grasp_loads
@@ -184,9 +186,48 @@ class Pipeline:
         solved again with the distance rows of the active contacts and of the penetrating links
         shifted by exact − smooth (:meth:`_offsets`), and verified again; at most
         :data:`REFINE_ROUNDS` times (a contact that moves meets another part of the sphere set).
+        A start that fails with a palm contact among its active contacts is solved once more
+        from the same point without it (:meth:`_without_palm`); the attempt then reports that
+        solve, its time and iterations counting both, and the grasp record the first
+        (``solver["first_try"]``).
         ``loads``: a verified grasp's contact loads too (else :meth:`add_loads` later)."""
+        w = self.starts[i]
+        a = self._attempt(i, w.contacts)
+        rest = self._without_palm(w.contacts)
+        if not a.verified and rest is not None:
+            b = self._attempt(i, rest)
+            b.grasp.solver["first_try"] = {"active_contacts": a.grasp.solver["active_contacts"],
+                                           "status": a.status, "iterations": a.iterations,
+                                           "time": a.time, "reasons": a.reasons}
+            b.iterations, b.time = a.iterations + b.iterations, a.time + b.time
+            b.verify_time += a.verify_time
+            b.grasp.solver.update(iterations=b.iterations, time=b.time)
+            a = b
+        if loads:
+            self.add_loads(a)
+        return a
+
+    @cached_property
+    def _palm_links(self) -> set[str]:
+        return set(hand_parts(self.instance.hand).get(PALM, []))
+
+    def _without_palm(self, contacts) -> tuple | None:
+        """The start's contacts without the palm's, when it has one and each payload keeps two
+        (else None). A palm contact pins the payload's pose against the palm's large face; on
+        the YCB meshes most starts with one stopped at Ipopt's iteration limit, and from the same
+        point without it most converged and verified (``formulations/optimal.md``, "A palm
+        contact that fails")."""
+        rest = tuple(c for c in contacts if c.link not in self._palm_links)
+        if len(rest) == len(contacts):
+            return None
+        if any(sum(c.payload == j for c in rest) < 2 for j in range(len(self.instance.payloads))):
+            return None
+        return rest
+
+    def _attempt(self, i: int, contacts) -> Attempt:
+        """Start ``i`` solved with the active ``contacts``, verified and refined (see :meth:`attempt`)."""
         inst, w = self.instance, self.starts[i]
-        res = self.nlp.solve(self.space.point(w.x), contacts=w.contacts)
+        res = self.nlp.solve(self.space.point(w.x), contacts=contacts)
         t0 = time.perf_counter()
         cfg, ver, reasons, exact = self._check(res)
         solve_time, iterations, offsets = res.wall_time, res.iterations, {}
@@ -194,7 +235,7 @@ class Pipeline:
         while rounds < REFINE_ROUNDS and self._refinable(res, ver, exact):
             offsets = self._offsets(res, cfg, ver, exact, offsets)
             t1 = time.perf_counter()
-            again = self.nlp.solve(res, REFINE_OPTIONS, contacts=w.contacts, offsets=offsets)
+            again = self.nlp.solve(res, REFINE_OPTIONS, contacts=contacts, offsets=offsets)
             t0 += time.perf_counter() - t1            # verify_time: checks and loads, not this solve
             solve_time, iterations = solve_time + again.wall_time, iterations + again.iterations
             res, rounds = again, rounds + 1
@@ -213,11 +254,8 @@ class Pipeline:
                         "checked_on": "exact geometry (coal)"}
         grasp = make_grasp(cfg, as_contacts(inst, ver.contacts),
                            {"measure": inst.quality_measure, "value": float(ver.quality)}, verification, solver)
-        a = Attempt(i, res.status, bool(res.success), int(iterations), float(solve_time), not reasons,
-                    reasons, float(ver.quality), float(w.score), grasp, time.perf_counter() - t0, cfg)
-        if loads:
-            self.add_loads(a)
-        return a
+        return Attempt(i, res.status, bool(res.success), int(iterations), float(solve_time), not reasons,
+                       reasons, float(ver.quality), float(w.score), grasp, time.perf_counter() - t0, cfg)
 
     def add_loads(self, a: Attempt) -> None:
         """The contact loads of a verified attempt, into its grasp record (its ``verify_time``
