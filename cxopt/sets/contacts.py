@@ -137,8 +137,8 @@ def covering_balls(obj) -> tuple[np.ndarray, np.ndarray]:
     """Balls whose union contains a collision object (``pin.GeometryObject``): centres in its
     joint's frame shape=(k, 3) [m], radii shape=(k,) [m]. A sphere is its own ball; any other
     shape's local bounding box is cut along its longest side into k ≈ longest / second-longest
-    equal parts, each in the ball through its corners (a 20×20×54 mm phalanx: 3 balls of 16.6 mm
-    instead of one of 30.3 mm)."""
+    equal parts, each in the ball through its corners (a 20×20×54 mm phalanx: 3 balls of radius
+    16.8 mm instead of one of 30.5 mm)."""
     import coal
 
     geom, M = obj.geometry, obj.placement
@@ -153,8 +153,8 @@ def covering_balls(obj) -> tuple[np.ndarray, np.ndarray]:
     part[order[0]] /= k
     steps = (np.arange(k) + 0.5)[:, None] * part[order[0]] * np.eye(3)[order[0]]
     centres = lo + 0.5 * part * (np.arange(3) != order[0]) + steps
-    world = centres @ np.asarray(M.rotation).T + np.asarray(M.translation)
-    return world, np.full(k, 0.5 * float(np.linalg.norm(part)))
+    in_joint = centres @ np.asarray(M.rotation).T + np.asarray(M.translation)
+    return in_joint, np.full(k, 0.5 * float(np.linalg.norm(part)))
 
 
 def _link_distance(link: str, j: int, res, placement) -> LinkDistance:
