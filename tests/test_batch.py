@@ -121,6 +121,18 @@ def test_a_failing_or_hanging_task_does_not_stop_the_batch(tmp_path, monkeypatch
     assert (s["attempts"], s["verified"], s["distinct"], s["failed_tasks"]) == (6, 2, 2, r.failed)
 
 
+def test_steady_rate_counts_only_tasks_a_worker_ran():
+    """A failed task's line, written by the main process under another name, finishing last,
+    neither opens the steady window late nor counts as a task."""
+    from cxopt.batch.bench import steady_rate
+
+    done = [{"worker": w, "finished": f, "status": "done"} for w, f in
+            [("a", 1.0), ("b", 2.0), ("a", 3.0), ("b", 4.0), ("a", 5.0), ("b", 6.0)]]
+    assert steady_rate(done) == pytest.approx(4 / 4.0)
+    failed = {"worker": "tcp://127.0.0.1:1", "finished": 6.5, "status": "failed"}
+    assert steady_rate(done + [failed]) == pytest.approx(4 / 4.0)
+
+
 def test_summary_counts_distinct_grasps():
     inst = instance_of(INSTANCE)
     lines = []

@@ -68,6 +68,26 @@ def test_warm_start_ranking_equals_every_hull_computed(name, settings):
         assert len(hulls) < 0.8 * len(cands)        # the bound spared convex hulls
 
 
+@pytest.mark.parametrize("name", ["utah_mit_sphere", "allegro_cylinder"])
+def test_no_link_of_a_start_lies_deeper_than_the_band(name):
+    """Not even a link of a finger none of whose samples was near the payload (it stays at its
+    nominal joints). Before that check, start 1 of utah_mit_sphere had its idle index finger
+    8.7 mm deep in the ball, and start 9 of allegro_cylinder its idle middle finger 37 mm deep
+    in the can."""
+    from cxopt.cxspace import CXSpace
+    from cxopt.sets import ContactFinder
+
+    inst = load_instance(name)
+    inner = WarmStartSettings().inner
+    finder, space = ContactFinder(inst), CXSpace(inst)
+    starts = WarmStarter(inst).starts(16, seed=0)
+    assert len(starts) == 16
+    for w in starts:
+        cfg = space.point(w.x)
+        for link in finder.links:
+            assert finder.link_distance(cfg, link, 0).distance >= -inner - 1e-12, link
+
+
 def test_report_has_every_attempt(report):
     assert len(report.attempts) == 6
     for a in report.attempts:

@@ -1,7 +1,7 @@
 """Batch benchmark: throughput on 1 and 2 workers, against the serial loop; memory per worker;
 per-task overhead of the process and Dask executors.
 
-    python -m cxopt.batch.bench --instance utah_mit_sphere --starts 160 --out results/batch_bench.md
+    python -m cxopt.batch.bench --instance utah_mit_sphere --starts 150 --out results/batch_bench.md
 
 Every throughput run is a fresh Python process (no compiled NLP carried over) running the whole
 batch into a new file: its wall time, from before importing cxopt, includes the preparation in
@@ -76,7 +76,10 @@ print(json.dumps(d))
 
 def steady_rate(tasks: list[dict]) -> float | None:
     """Tasks per second once every worker has finished its first task (its start-up): the tasks
-    finished after that moment over the time to the last one."""
+    finished after that moment over the time to the last one. Only tasks a worker ran to the end
+    count (``status == "done"``): the line of a failed task is written by the main process, under
+    the worker name the executor reported, which need not be a worker's own."""
+    tasks = [t for t in tasks if t.get("status") == "done"]
     first: dict[str, float] = {}
     for t in sorted(tasks, key=lambda t: t["finished"]):
         first.setdefault(t["worker"], t["finished"])

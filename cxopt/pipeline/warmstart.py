@@ -7,7 +7,10 @@ within ``[-inner, outer]`` of the payload surface on exact geometry (near the bo
 Ψ_pyld,i); one kept sample per finger is combined into a full CX point, combinations in
 finger–finger collision are dropped, and the rest are ranked by the exact quality of their
 near-contacts (the instance's measure; with several payloads the smallest payload's), best
-first. A finger (and the palm) brings one near-contact to each payload it is near, so with two
+first. A finger none of whose samples is near a payload stays at its nominal joints, and the
+palm where it is, so a payload pose where a link of such a finger or the palm lies deeper than
+the band gives no start (in utah_mit_sphere's pose 10 of seed 0 every sample of the index finger
+has a link deeper than the band). A finger (and the palm) brings one near-contact to each payload it is near, so with two
 payloads one finger may hold both: with one contact per finger, four fingers and the palm give
 two balls at most 3 + 2 contacts, and two point contacts with friction never resist the torque
 about the line through them (Q1 = 0). The ranking computes a convex hull only for
@@ -99,15 +102,15 @@ class WarmStarter:
         samples = self._scaled(self.pose_idx, _sobol(len(self.pose_idx), self.settings.poses, rng))
         return np.vstack([nominal, samples[: self.settings.poses - 1]])
 
-    def _near(self, x: np.ndarray, links: list[str]) -> list[LinkDistance]:
-        """Contact links within the band; none if any link penetrates deeper than ``inner`` (inside Ψ_pyld)."""
+    def _near(self, x: np.ndarray, links: list[str]) -> list[LinkDistance] | None:
+        """Contact links within the band; None if any link penetrates deeper than ``inner`` (inside Ψ_pyld)."""
         s = self.settings
         q, poses = self.space.split(x)
         pin.forwardKinematics(self.instance.hand.model, self._kinematics, q)
         dists = [d for j, pose in enumerate(poses)
                  for d in self.finder.distances_at(self._kinematics, placement(*pose), links, j, upto=s.outer)]
         if any(d.distance < -s.inner for d in dists):
-            return []
+            return None
         return [d for d in dists if d.link in self.contact_links]
 
     def _pick(self, near: list[LinkDistance]) -> list[LinkDistance]:
@@ -141,10 +144,14 @@ class WarmStarter:
                     near = self._near(x, self.finger_links[f]) if self.finger_links[f] else []
                     if near:
                         kept.setdefault(f, []).append((x[idx], self._pick(near)))
-            palm = self._pick(self._near(x_pose, self.palm_links)) if self.palm_links else []
+            near = self._near(x_pose, self.palm_links) if self.palm_links else []
+            palm = self._pick(near or [])
             touching = [f for f in self.fingers if kept.get(f)]
             if len(touching) + bool(palm) < 2:
                 continue
+            # the palm and the fingers none of whose samples is near stay as at x_pose: too deep there, no start
+            deep = near is None or any(self._near(x_pose, self.finger_links[f]) is None
+                                       for f in self.fingers if f not in touching and self.finger_links[f])
             for _ in range(s.combinations(n_payloads)):
                 x = x_pose.copy()
                 contacts = list(palm)
@@ -152,7 +159,7 @@ class WarmStarter:
                     values, picked = kept[f][rng.integers(len(kept[f]))]
                     x[self.finger_idx[f]] = values
                     contacts.extend(picked)
-                if any(sum(d.payload == j for d in contacts) < 2 for j in range(n_payloads)):
+                if deep or any(sum(d.payload == j for d in contacts) < 2 for j in range(n_payloads)):
                     continue                      # every payload needs two contacts to be held
                 cfg = self.space.point(x)
                 if any(p.contains(cfg) for p in self.pairs):
