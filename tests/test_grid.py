@@ -184,6 +184,19 @@ def test_cli_grid_bad_input_subprocess():
     assert len(p.stderr.strip().splitlines()) == 1 and "Traceback" not in p.stderr
 
 
+def test_cell_budget_is_checked_before_the_pose_cells_are_placed(monkeypatch):
+    """A 6-D payload pose at resolution 10 is 10⁶ placements (~45 s on the 22-D scaling
+    variants): the cell budget of every part is checked before any is computed."""
+    import cxopt.grid.search as search
+
+    def placed(*args):
+        raise AssertionError("pose cells placed before the budget check")
+
+    monkeypatch.setattr(search, "pose_placements", placed)
+    with pytest.raises(search.GridTooLarge, match="cells"):
+        run_grid(load_instance("paper_utah_mit_sphere"), [10] * 4, max_cells=50)
+
+
 def test_budget_stops_the_grid_with_a_one_line_error(capsys):
     from cxopt.grid.search import GridTooLarge
     inst = load_instance("paper_utah_mit_sphere")

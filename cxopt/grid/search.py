@@ -134,13 +134,15 @@ def run_grid(instance, counts: list[int] | None = None, *, sets: str = "all", ma
 
     # 1. Ψ_pyld,i per part ---------------------------------------------------------------
     t0 = time.perf_counter()
-    placements = pose_placements(axes, pose)
-    parts: dict[str, PartGrid] = {}
-    for part in parts_of(instance):
+    for part in parts_of(instance):     # every budget before the pose cells' placements (10⁶ at a 6-D pose)
         sub = joint_coords(space, part_joints(hand, part)) + pose
         if axes.size(sub) > max_cells:
             raise GridTooLarge(f"Ψ_pyld[{part}] would need {axes.size(sub)} cells (> --max-cells {max_cells})",
                                [], subspaces, times)
+    placements = pose_placements(axes, pose)
+    parts: dict[str, PartGrid] = {}
+    for part in parts_of(instance):
+        sub = joint_coords(space, part_joints(hand, part)) + pose
         say(f"payload collision of {part}: {axes.size(sub)} cells")
         pg = evaluate_part(instance, axes, part, placements, point)
         parts[part] = pg
