@@ -10,9 +10,10 @@ exact Q > 0 and ≥ Q_min), whose NLP-active contacts are not within the contact
 surface, or that repeats another grasp (:func:`~cxopt.pipeline.distinct.same_grasp`: the same
 joints or the same contacts; of two the better is returned). A solution (converged, or at
 Ipopt's iteration limit) whose faults all come from active contacts off the exact surface by
-more than the tolerance or from links deeper in a payload than the tolerance (sphere sets
-approximate box-like links to 2 mm; exact Q then misses such a contact, and one too deep
-penetrates) is solved again from itself with those links' distance rows shifted by
+more than the tolerance, from links deeper in a payload than the tolerance or from links that
+may not touch within the tolerance of one (sphere sets approximate box-like links to 2 mm;
+exact Q then misses such a contact, one too deep penetrates, one kept at its clearance in the
+smooth model touches) is solved again from itself with those links' distance rows shifted by
 −(exact − smooth) (:meth:`cxopt.nlp.solve.NLP.solve` ``offsets``), then verified again, at most
 ``REFINE_ROUNDS`` times; so is a solution at Ipopt's iteration limit that has no fault on exact
 geometry. A start that fails with a palm contact among its active contacts is solved once more
@@ -147,8 +148,8 @@ class Pipeline:
         """Ipopt converged (or ran out of iterations) and every fault follows from the sphere
         sets' error, which a shifted distance row corrects: active contacts off the exact
         surface (then the quality may fail too: the exact measure does not see a contact beyond
-        the tolerance) and links deeper in a payload than the tolerance, each with a distance
-        row of its own; or Ipopt ran out of iterations at a point without any fault on exact
+        the tolerance), links deeper in a payload than the tolerance and links that may not
+        touch within the tolerance of one, each with a distance row of its own; or Ipopt ran out of iterations at a point without any fault on exact
         geometry (solved once more from there). An active contact off the exact surface must
         hold its smooth row (to the tolerance plus its link's sphere-set error): a gap where
         the row itself is unmet (Ipopt stopped short of it) is no sphere-set error. The refined
@@ -160,19 +161,27 @@ class Pipeline:
         if any(abs(c.distance) > tol + errors.get(c.link, 0.0) for c in res.contacts
                if (c.link, c.payload) in gaps):
             return False
-        deep = {(d.link, inst.payloads[d.payload].name) for d in ver.penetrating}
+        deep = {(d.link, inst.payloads[d.payload].name) for d in ver.penetrating} | self._touching(ver)
         converged = bool(res.success) or res.status == "Maximum_Iterations_Exceeded"
-        allowed = ("quality", "penetration") if gaps else ("penetration",)
+        allowed = ("quality", "penetration", "contact_link") if gaps else ("penetration", "contact_link")
         stalled = res.status == "Maximum_Iterations_Exceeded" and not ver.kinds
         return (converged and (bool(gaps | deep) or stalled) and all(k in allowed for k in ver.kinds)
                 and all(key in gaps or self.nlp.payload_row(*key) is not None for key in deep))
 
+    def _touching(self, ver) -> set[tuple[str, str]]:
+        """(link, payload name) of each link that may not touch but lies within the contact
+        tolerance of a payload on exact geometry (the verifier's ``contact_link`` fault)."""
+        allowed = set(self.instance.hand.contact_links)
+        names = [p.name for p in self.instance.payloads]
+        return {(d.link, names[d.payload]) for d in ver.contacts if d.link not in allowed}
+
     def _offsets(self, res, cfg, ver, exact: dict, held: dict) -> dict:
         """(link, payload name) -> δ = exact − smooth distance [m] at ``res``, for every active
-        contact, and for each link that penetrates (or was held before; never loosened: δ ≤ 0)."""
+        contact, and for each link that penetrates or may not touch but does (or was held
+        before; never loosened: δ ≤ 0)."""
         names = [p.name for p in self.instance.payloads]
         offsets = {(c.link, c.payload): exact[(c.link, c.payload)] - c.distance for c in res.contacts}
-        others = set(held) | {(d.link, names[d.payload]) for d in ver.penetrating}
+        others = set(held) | {(d.link, names[d.payload]) for d in ver.penetrating} | self._touching(ver)
         for link, payload in sorted(others - set(offsets)):
             smooth = res.link_distances.get((link, payload))
             if smooth is not None:
