@@ -198,33 +198,33 @@ def test_refinement_only_for_faults_of_the_sphere_sets(paper):
     ok = NS(success=True, status="Solve_Succeeded", contacts=held)
     far = {("index_distal", "ball"): 1.3e-3}
     deep = NS(link="index_distal", payload=0)
-    assert pipe._refinable(ok, NS(kinds=[], contacts=[], penetrating=[]), far)
-    assert pipe._refinable(ok, NS(kinds=["quality", "penetration"], contacts=[], penetrating=[deep]), far)
+    assert pipe._refinable(ok, NS(kinds=[], touching=[], penetrating=[]), far)
+    assert pipe._refinable(ok, NS(kinds=["quality", "penetration"], touching=[], penetrating=[deep]), far)
     assert pipe._refinable(NS(success=False, status="Maximum_Iterations_Exceeded", contacts=held),
-                           NS(kinds=[], contacts=[], penetrating=[]), far)
+                           NS(kinds=[], touching=[], penetrating=[]), far)
     assert not pipe._refinable(NS(success=False, status="Infeasible_Problem_Detected", contacts=held),
-                               NS(kinds=[], contacts=[], penetrating=[]), far)
+                               NS(kinds=[], touching=[], penetrating=[]), far)
     # a gap whose smooth row is unmet (Ipopt stopped short of it) is no sphere-set error
     tol = paper.thresholds.contact_tolerance
     err = pipe.nlp.problem.sym.sphere_errors["index_distal"]
     for smooth, refine in ((tol + 0.9 * err, True), (tol + err + 1e-4, False), (11e-3, False)):
         limit = NS(success=False, status="Maximum_Iterations_Exceeded",
                    contacts=[NS(link="index_distal", payload="ball", distance=smooth)])
-        assert pipe._refinable(limit, NS(kinds=[], contacts=[], penetrating=[]), {("index_distal", "ball"): 11.2e-3}) == refine
-    assert not pipe._refinable(ok, NS(kinds=["quality"], contacts=[], penetrating=[]), {("index_distal", "ball"): 0.5e-3})
-    assert not pipe._refinable(ok, NS(kinds=["self_collision"], contacts=[], penetrating=[]), far)
+        assert pipe._refinable(limit, NS(kinds=[], touching=[], penetrating=[]), {("index_distal", "ball"): 11.2e-3}) == refine
+    assert not pipe._refinable(ok, NS(kinds=["quality"], touching=[], penetrating=[]), {("index_distal", "ball"): 0.5e-3})
+    assert not pipe._refinable(ok, NS(kinds=["self_collision"], touching=[], penetrating=[]), far)
     # a link deeper than the tolerance that is no active contact: held by its own distance row
     thumb = NS(link="thumb_distal", payload=0)
-    assert pipe._refinable(ok, NS(kinds=["penetration"], contacts=[], penetrating=[thumb]), far)
-    assert pipe._refinable(ok, NS(kinds=["penetration"], contacts=[], penetrating=[thumb]), {})
-    assert not pipe._refinable(ok, NS(kinds=["quality", "penetration"], contacts=[], penetrating=[thumb]), {})
+    assert pipe._refinable(ok, NS(kinds=["penetration"], touching=[], penetrating=[thumb]), far)
+    assert pipe._refinable(ok, NS(kinds=["penetration"], touching=[], penetrating=[thumb]), {})
+    assert not pipe._refinable(ok, NS(kinds=["quality", "penetration"], touching=[], penetrating=[thumb]), {})
     # Ipopt at its iteration limit at a point that passes every exact check: polished once more
     limit = NS(success=False, status="Maximum_Iterations_Exceeded", contacts=held)
-    assert pipe._refinable(limit, NS(kinds=[], contacts=[], penetrating=[]), {})
-    assert not pipe._refinable(ok, NS(kinds=[], contacts=[], penetrating=[]), {})                 # verified as it is
-    assert not pipe._refinable(limit, NS(kinds=["self_collision"], contacts=[], penetrating=[]), {})
+    assert pipe._refinable(limit, NS(kinds=[], touching=[], penetrating=[]), {})
+    assert not pipe._refinable(ok, NS(kinds=[], touching=[], penetrating=[]), {})                 # verified as it is
+    assert not pipe._refinable(limit, NS(kinds=["self_collision"], touching=[], penetrating=[]), {})
     # ... but a link without one (frozen away from the ball: a constant row) is not
-    assert not pipe._refinable(ok, NS(kinds=["penetration"], contacts=[], penetrating=[NS(link="ring_distal", payload=0)]), {})
+    assert not pipe._refinable(ok, NS(kinds=["penetration"], touching=[], penetrating=[NS(link="ring_distal", payload=0)]), {})
 
 
 def test_refinement_offsets_hold_penetrating_links(paper):
@@ -239,7 +239,7 @@ def test_refinement_offsets_hold_penetrating_links(paper):
     pipe = Pipeline(paper, "optimal", 1, 0)
     res = pipe.nlp.solve(pipe.space.point(pipe.starts[0].x), contacts=pipe.starts[0].contacts)
     cfg, ver, reasons, exact = pipe._check(res)
-    fake = NS(contacts=[], penetrating=[NS(link="thumb_medial", payload=0), NS(link="ring_distal", payload=0)])
+    fake = NS(touching=[], penetrating=[NS(link="thumb_medial", payload=0), NS(link="ring_distal", payload=0)])
     off = pipe._offsets(res, cfg, fake, exact, {("index_medial", "ball"): -1e-3})
     for c in res.contacts:
         assert off[(c.link, "ball")] == exact[(c.link, "ball")] - c.distance
@@ -254,33 +254,35 @@ def test_refinement_offsets_hold_penetrating_links(paper):
 def test_refinement_holds_a_link_that_may_not_touch(paper, monkeypatch):
     """A link that may not touch but lies within the contact tolerance on exact geometry (a
     base link kept at its clearance in the smooth model, e.g. allegro_box's link_8.0) is a
-    sphere-set fault too: refinable when the link has a distance row, and held by exact −
-    smooth (never loosened) like a penetrating link."""
+    sphere-set fault too: the verifier names it, and the start is refinable when the link has a
+    distance row, the link held by exact − smooth (never loosened) like a penetrating link."""
     from types import SimpleNamespace as NS
 
     from cxopt.configuration import Configuration
     from cxopt.pipeline.run import Pipeline
 
-    monkeypatch.setattr(paper.hand, "contact_links", [lk for lk in paper.hand.contact_links if lk != "thumb_medial"])
     pipe = Pipeline(paper, "optimal", 1, 0)
     held = [NS(link="index_distal", payload="ball", distance=0.0)]
     ok = NS(success=True, status="Solve_Succeeded", contacts=held)
-    touch = NS(link="thumb_medial", payload=0, distance=0.4e-3)
-    assert pipe._touching(NS(contacts=[touch, NS(link="index_distal", payload=0, distance=0.0)])) == {("thumb_medial", "ball")}
-    assert pipe._refinable(ok, NS(kinds=["contact_link"], penetrating=[], contacts=[touch]), {})
-    assert not pipe._refinable(ok, NS(kinds=["contact_link", "self_collision"], penetrating=[], contacts=[touch]), {})
+    touch = [NS(link="thumb_medial", payload=0, distance=0.4e-3)]
+    assert pipe._refinable(ok, NS(kinds=["contact_link"], penetrating=[], touching=touch), {})
+    assert not pipe._refinable(ok, NS(kinds=["contact_link", "self_collision"], penetrating=[], touching=touch), {})
     assert not pipe._refinable(NS(success=False, status="Infeasible_Problem_Detected", contacts=held),
-                               NS(kinds=["contact_link"], penetrating=[], contacts=[touch]), {})
-    monkeypatch.setattr(paper.hand, "contact_links", [lk for lk in paper.hand.contact_links if lk != "ring_distal"])
-    frozen = NS(link="ring_distal", payload=0, distance=0.4e-3)     # no distance row: frozen away
-    assert not pipe._refinable(ok, NS(kinds=["contact_link"], penetrating=[], contacts=[frozen]), {})
+                               NS(kinds=["contact_link"], penetrating=[], touching=touch), {})
+    frozen = [NS(link="ring_distal", payload=0, distance=0.4e-3)]     # no distance row: frozen away
+    assert not pipe._refinable(ok, NS(kinds=["contact_link"], penetrating=[], touching=frozen), {})
     res = pipe.nlp.solve(pipe.space.point(pipe.starts[0].x), contacts=pipe.starts[0].contacts)
     cfg, ver, reasons, exact = pipe._check(res)
-    link = next(lk for lk in ("thumb_medial", "index_medial") if (lk, "ball") not in exact)
-    monkeypatch.setattr(paper.hand, "contact_links", [lk for lk in paper.hand.contact_links if lk != link])
-    off = pipe._offsets(res, cfg, NS(contacts=[NS(link=link, payload=0)], penetrating=[]), exact, {})
+    assert ver.touching == []
+    link = next(lk for lk, _ in sorted(res.link_distances) if (lk, "ball") not in exact)   # no active contact
+    off = pipe._offsets(res, cfg, NS(touching=[NS(link=link, payload=0)], penetrating=[]), exact, {})
     d = pipe.verifier.finder.link_distance(Configuration(paper, res.q, res.poses), link, 0).distance
     assert off[(link, "ball")] == min(d - res.link_distances[link, "ball"], 0.0)
+    # with a contact's link no longer among the hand's contact links, the verifier names it
+    first = ver.contacts[0].link
+    monkeypatch.setattr(paper.hand, "contact_links", [lk for lk in paper.hand.contact_links if lk != first])
+    again = pipe.verifier.verify(cfg)
+    assert [d.link for d in again.touching] == [first] and "contact_link" in again.kinds
 
 
 def test_refinement_rounds_are_bounded(paper):

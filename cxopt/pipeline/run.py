@@ -149,8 +149,9 @@ class Pipeline:
         sets' error, which a shifted distance row corrects: active contacts off the exact
         surface (then the quality may fail too: the exact measure does not see a contact beyond
         the tolerance), links deeper in a payload than the tolerance and links that may not
-        touch within the tolerance of one, each with a distance row of its own; or Ipopt ran out of iterations at a point without any fault on exact
-        geometry (solved once more from there). An active contact off the exact surface must
+        touch within the tolerance of one, each with a distance row of its own; or Ipopt ran
+        out of iterations at a point without any fault on exact geometry (solved once more from
+        there). An active contact off the exact surface must
         hold its smooth row (to the tolerance plus its link's sphere-set error): a gap where
         the row itself is unmet (Ipopt stopped short of it) is no sphere-set error. The refined
         solve is verified like any other (its own Ipopt status included)."""
@@ -161,19 +162,12 @@ class Pipeline:
         if any(abs(c.distance) > tol + errors.get(c.link, 0.0) for c in res.contacts
                if (c.link, c.payload) in gaps):
             return False
-        deep = {(d.link, inst.payloads[d.payload].name) for d in ver.penetrating} | self._touching(ver)
+        deep = {(d.link, inst.payloads[d.payload].name) for d in ver.penetrating + ver.touching}
         converged = bool(res.success) or res.status == "Maximum_Iterations_Exceeded"
         allowed = ("quality", "penetration", "contact_link") if gaps else ("penetration", "contact_link")
         stalled = res.status == "Maximum_Iterations_Exceeded" and not ver.kinds
         return (converged and (bool(gaps | deep) or stalled) and all(k in allowed for k in ver.kinds)
                 and all(key in gaps or self.nlp.payload_row(*key) is not None for key in deep))
-
-    def _touching(self, ver) -> set[tuple[str, str]]:
-        """(link, payload name) of each link that may not touch but lies within the contact
-        tolerance of a payload on exact geometry (the verifier's ``contact_link`` fault)."""
-        allowed = set(self.instance.hand.contact_links)
-        names = [p.name for p in self.instance.payloads]
-        return {(d.link, names[d.payload]) for d in ver.contacts if d.link not in allowed}
 
     def _offsets(self, res, cfg, ver, exact: dict, held: dict) -> dict:
         """(link, payload name) -> δ = exact − smooth distance [m] at ``res``, for every active
@@ -181,7 +175,7 @@ class Pipeline:
         before; never loosened: δ ≤ 0)."""
         names = [p.name for p in self.instance.payloads]
         offsets = {(c.link, c.payload): exact[(c.link, c.payload)] - c.distance for c in res.contacts}
-        others = set(held) | {(d.link, names[d.payload]) for d in ver.penetrating} | self._touching(ver)
+        others = set(held) | {(d.link, names[d.payload]) for d in ver.penetrating + ver.touching}
         for link, payload in sorted(others - set(offsets)):
             smooth = res.link_distances.get((link, payload))
             if smooth is not None:

@@ -10,12 +10,13 @@ near-contacts (the instance's measure; with several payloads the smallest payloa
 first. A finger none of whose samples is near a payload stays at its nominal joints, and the
 palm where it is, so a payload pose where a link of such a finger or the palm lies deeper than
 the band gives no start (in utah_mit_sphere's pose 10 of seed 0 every sample of the index finger
-has a link deeper than the band). A finger (and the palm) brings one near-contact to each payload it is near, so with two
-payloads one finger may hold both: with one contact per finger, four fingers and the palm give
-two balls at most 3 + 2 contacts, and two point contacts with friction never resist the torque
-about the line through them (Q1 = 0). The ranking computes a convex hull only for
-candidates whose support-value upper bound on Q1 can still reach the k best found (the same
-starts as computing every hull; ~1/3 of them are computed on the Allegro instances).
+has a link deeper than the band). A finger (and the palm) brings one near-contact to each
+payload it is near, so with two payloads one finger may hold both: with one contact per
+finger, four fingers and the palm give two balls at most 3 + 2 contacts, and two point contacts
+with friction never resist the torque about the line through them (Q1 = 0). The ranking
+computes a convex hull only for candidates whose support-value upper bound on Q1 can still
+reach the k best found (the same starts as computing every hull; ~1/3 of them are computed on
+the Allegro instances).
 """
 
 from __future__ import annotations
@@ -149,7 +150,8 @@ class WarmStarter:
             touching = [f for f in self.fingers if kept.get(f)]
             if len(touching) + bool(palm) < 2:
                 continue
-            # the palm and the fingers none of whose samples is near stay as at x_pose: too deep there, no start
+            # the palm and the fingers none of whose samples is near stay as at x_pose: too deep
+            # there, no start (the combinations are still drawn, so the other poses' draws stay)
             deep = near is None or any(self._near(x_pose, self.finger_links[f]) is None
                                        for f in self.fingers if f not in touching and self.finger_links[f])
             for _ in range(s.combinations(n_payloads)):

@@ -26,7 +26,7 @@ class Verification:
     """Outcome of :func:`verify`: ``passed``, the largest penetration [m] (≥ 0), Q, the contacts
     (signed distance ≤ contact tolerance) and the reasons for failing; ``kinds`` names each
     reason's check (one of :data:`KINDS`), ``penetrating`` the links deeper than the
-    penetration tolerance."""
+    penetration tolerance, ``touching`` the links that may not touch among the contacts."""
 
     passed: bool
     max_penetration: float
@@ -35,6 +35,7 @@ class Verification:
     reasons: list[str] = field(default_factory=list)
     kinds: list[str] = field(default_factory=list)
     penetrating: list[LinkDistance] = field(default_factory=list)
+    touching: list[LinkDistance] = field(default_factory=list)
 
     def to_dict(self) -> dict:
         return {"passed": self.passed, "max_penetration": self.max_penetration, "reasons": list(self.reasons)}
@@ -86,8 +87,9 @@ class Verifier:
             fail("penetration", f"penetration {pen * 1e3:.2f} mm > {th.penetration_tolerance * 1e3:g} mm "
                                 f"({worst.link} in {inst.payloads[worst.payload].name})")
         allowed = set(inst.hand.contact_links)
-        bad = sorted({d.link for d in found} - allowed)
-        if bad:
+        touching = [d for d in found if d.link not in allowed]
+        if touching:
+            bad = sorted({d.link for d in touching})
             fail("contact_link", f"contact on links not allowed to touch: {', '.join(bad)}")
         centers = [np.asarray(cfg.payload_placement(j).translation) for j in range(len(inst.payloads))]
         q = self.quality.of_contacts(found, centers)
@@ -96,7 +98,7 @@ class Verifier:
         elif q < self.quality.q_min:
             fail("quality", f"{inst.quality_measure} = {q:.4g} < Q_min {self.quality.q_min:g}")
         deep = [d for d in dists if -d.distance > th.penetration_tolerance]
-        return Verification(not reasons, float(pen), float(q), found, reasons, kinds, deep)
+        return Verification(not reasons, float(pen), float(q), found, reasons, kinds, deep, touching)
 
 
 def verify(instance, cfg) -> Verification:
