@@ -134,16 +134,15 @@ def run_grid(instance, counts: list[int] | None = None, *, sets: str = "all", ma
 
     # 1. Ψ_pyld,i per part ---------------------------------------------------------------
     t0 = time.perf_counter()
-    for part in parts_of(instance):     # every budget before the pose cells' placements (10⁶ at a 6-D pose)
-        sub = joint_coords(space, part_joints(hand, part)) + pose
-        if axes.size(sub) > max_cells:
-            raise GridTooLarge(f"Ψ_pyld[{part}] would need {axes.size(sub)} cells (> --max-cells {max_cells})",
+    cells = {part: axes.size(joint_coords(space, part_joints(hand, part)) + pose) for part in parts_of(instance)}
+    for part, n in cells.items():       # every budget before the pose cells' placements (10⁶ at a 6-D pose)
+        if n > max_cells:
+            raise GridTooLarge(f"Ψ_pyld[{part}] would need {n} cells (> --max-cells {max_cells})",
                                [], subspaces, times)
     placements = pose_placements(axes, pose)
     parts: dict[str, PartGrid] = {}
-    for part in parts_of(instance):
-        sub = joint_coords(space, part_joints(hand, part)) + pose
-        say(f"payload collision of {part}: {axes.size(sub)} cells")
+    for part, n in cells.items():
+        say(f"payload collision of {part}: {n} cells")
         pg = evaluate_part(instance, axes, part, placements, point)
         parts[part] = pg
         subspaces.append(Subspace(f"payload[{part}]", [names[k] for k in pg.sub], axes.size(pg.sub),
