@@ -41,6 +41,16 @@ class Configuration:
         """Placement of payload ``index`` in the hand root frame."""
         return placement(*self.poses[index])
 
+    def obstacle_placement(self, index: int) -> pin.SE3:
+        """Placement of obstacle ``index`` in the hand root frame (its pose composed with the
+        placement of the payload it is fixed to, or alone when it is fixed to the hand)."""
+        obstacle = self.instance.obstacles[index]
+        local = placement(obstacle.pose.position, obstacle.pose.quaternion)
+        if obstacle.frame == "hand":
+            return local
+        j = [p.name for p in self.instance.payloads].index(obstacle.frame)
+        return self.payload_placement(j) * local
+
     @cached_property
     def joints_by_name(self) -> dict[str, float]:
         """Every joint of the URDF by name [rad] (the grasp file's ``joints``)."""

@@ -14,11 +14,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
 from .errors import ResultFileError
 
 SCHEMA = "cxopt.grasp/1"
 SHAPES = ("sphere", "box", "cylinder", "capsule", "ellipsoid", "polytope", "mesh")
+OBSTACLE_SHAPES = (*SHAPES, "plane")
 
 
 @dataclass
@@ -39,6 +41,10 @@ class Grasp:
     ``joints``: every URDF joint by name [rad], frozen ones included. ``objects``: one dict per
     payload with ``name, shape, size, position [m], quaternion [w,x,y,z], mass [kg]`` (plus
     ``vertices`` for a polytope, ``mesh`` and ``scale`` for a mesh), poses in the hand root frame.
+    ``obstacles``: the instance's fixed obstacles placed at this grasp, one dict each with ``name``,
+    the shape fields (a plane: ``normal`` and ``offset`` [m] in its own frame, solid where
+    normal·p ≤ offset), ``frame`` (what it is fixed to) and ``position``/``quaternion`` in the hand
+    root frame.
     """
 
     instance: str
@@ -52,6 +58,7 @@ class Grasp:
     verification: dict[str, Any] = field(default_factory=dict)
     solver: dict[str, Any] = field(default_factory=dict)
     loads: dict[str, Any] = field(default_factory=dict)
+    obstacles: list[dict[str, Any]] = field(default_factory=list)
 
     @property
     def verified(self) -> bool:
@@ -63,10 +70,16 @@ class Grasp:
 
     def to_dict(self, relative_to: Path | None = None) -> dict[str, Any]:
         """JSON-ready dict; ``hand_urdf`` and mesh paths relative to ``relative_to`` when given."""
-        d = {"schema": SCHEMA, **asdict(self)}
+        fields = asdict(self)
+        d = {"schema": SCHEMA}
+        for k, v in fields.items():          # the obstacles beside the payloads, as they are placed
+            if k != "obstacles":
+                d[k] = v
+            if k == "objects":
+                d["obstacles"] = fields["obstacles"]
         if relative_to is not None:
             d["hand_urdf"] = _rel(d["hand_urdf"], relative_to)
-            for obj in d["objects"]:
+            for obj in d["objects"] + d["obstacles"]:
                 if "mesh" in obj:
                     obj["mesh"] = _rel(obj["mesh"], relative_to)
         return _jsonable(d)
@@ -134,24 +147,10 @@ def _parse(d: Any, source: Path, where: str) -> Grasp:
     for k, v in joints.items():
         if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
             raise ResultFileError(source, f"{where}joints.{k}", "must be a finite number [rad]")
-    objects = []
-    for i, obj in enumerate(_need(d, "objects", list, source, where)):
-        w = f"{where}objects[{i}]."
-        if not isinstance(obj, dict):
-            raise ResultFileError(source, w.rstrip("."), "must be an object")
-        shape = _need(obj, "shape", str, source, w)
-        if shape not in SHAPES:
-            raise ResultFileError(source, f"{w}shape", f"unknown shape {shape!r}")
-        _need(obj, "name", str, source, w)
-        _need(obj, "size", list, source, w)
-        _vector(obj, "position", 3, source, w)
-        _vector(obj, "quaternion", 4, source, w)
-        _need(obj, "mass", (int, float), source, w)
-        obj = dict(obj)
-        if shape == "mesh":
-            m = _need(obj, "mesh", str, source, w)
-            obj["mesh"] = m if Path(m).is_absolute() else str((base / m).resolve())
-        objects.append(obj)
+    objects = [_solid(obj, source, f"{where}objects[{i}].", SHAPES)
+               for i, obj in enumerate(_need(d, "objects", list, source, where))]
+    obstacles = [_solid(obj, source, f"{where}obstacles[{i}].", OBSTACLE_SHAPES)
+                 for i, obj in enumerate(_need(d, "obstacles", list, source, where) if "obstacles" in d else [])]
     contacts = []
     for i, c in enumerate(_need(d, "contacts", list, source, where)):
         w = f"{where}contacts[{i}]."
@@ -166,7 +165,33 @@ def _parse(d: Any, source: Path, where: str) -> Grasp:
                  quality=_need(d, "quality", dict, source, where),
                  verification=_need(d, "verification", dict, source, where),
                  solver=_need(d, "solver", dict, source, where),
-                 loads=d.get("loads", {}) if isinstance(d.get("loads", {}), dict) else {})
+                 loads=d.get("loads", {}) if isinstance(d.get("loads", {}), dict) else {},
+                 obstacles=obstacles)
+
+
+def _solid(obj: Any, source: Path, w: str, shapes: tuple[str, ...]) -> dict:
+    """One payload (``shapes`` = SHAPES, with a mass) or obstacle of a grasp file, validated; a
+    mesh path made absolute (relative paths are relative to ``source``'s folder)."""
+    if not isinstance(obj, dict):
+        raise ResultFileError(source, w.rstrip("."), "must be an object")
+    shape = _need(obj, "shape", str, source, w)
+    if shape not in shapes:
+        raise ResultFileError(source, f"{w}shape", f"unknown shape {shape!r}")
+    _need(obj, "name", str, source, w)
+    _need(obj, "size", list, source, w)
+    _vector(obj, "position", 3, source, w)
+    _vector(obj, "quaternion", 4, source, w)
+    if shapes is SHAPES:
+        _need(obj, "mass", (int, float), source, w)
+    obj = dict(obj)
+    if shape == "mesh":
+        m = _need(obj, "mesh", str, source, w)
+        obj["mesh"] = m if Path(m).is_absolute() else str((source.parent / m).resolve())
+    if shape == "plane":
+        _vector(obj, "normal", 3, source, w)
+        if not math.isfinite(_need(obj, "offset", (int, float), source, w)):
+            raise ResultFileError(source, f"{w}offset", "must be a finite number [m]")
+    return obj
 
 
 def read_grasps(path: str | Path) -> list[Grasp]:
@@ -226,7 +251,13 @@ def make_grasp(cfg, contacts: list[Contact], quality: dict, verification: dict, 
     objects = []
     for p, (t, quat) in zip(inst.payloads, cfg.poses):
         objects.append({"name": p.name, **p.shape.to_dict(), "position": list(map(float, t)),
-                        "quaternion": list(map(float, quat)), "mass": p.mass})
+                        "quaternion": list(map(float, quat)), "mass": float(p.mass)})
+    obstacles = []
+    for k, o in enumerate(inst.obstacles):
+        M = cfg.obstacle_placement(k)
+        w, x, y, z = pin.Quaternion(M.rotation).coeffs()[[3, 0, 1, 2]]
+        obstacles.append({"name": o.name, **o.shape.to_dict(), "frame": o.frame,
+                          "position": list(map(float, M.translation)), "quaternion": [float(w), float(x), float(y), float(z)]})
     return Grasp(instance=inst.name, hand=inst.hand.name, hand_urdf=str(inst.hand.urdf_path),
-                 joints=cfg.joints_by_name, objects=objects, friction=inst.friction, contacts=list(contacts),
-                 quality=dict(quality), verification=dict(verification), solver=dict(solver))
+                 joints=cfg.joints_by_name, objects=objects, friction=float(inst.friction), contacts=list(contacts),
+                 quality=dict(quality), verification=dict(verification), solver=dict(solver), obstacles=obstacles)

@@ -49,9 +49,13 @@ def test_single_grasp_is_one_object(tmp_path):
     (lambda d: d["objects"][0].update(shape="blob"), "objects[0].shape"),
     (lambda d: d["contacts"][0].update(point=[0, 0]), "contacts[0].point"),
     (lambda d: d["joints"].update({"joint_1.0": "x"}), "joints.joint_1.0"),
+    (lambda d: d["obstacles"][0].pop("offset"), "obstacles[0].offset"),
+    (lambda d: d["obstacles"][0].update(normal=[1, 0]), "obstacles[0].normal"),
+    (lambda d: d["obstacles"][0].update(shape="table"), "obstacles[0].shape"),
+    (lambda d: d.update(obstacles={}), "obstacles"),
 ])
 def test_bad_grasp_file(tmp_path, mutate, key):
-    d = _grasp().to_dict()
+    d = _grasp("allegro_sphere_table").to_dict()
     mutate(d)
     p = tmp_path / "bad.json"
     p.write_text(json.dumps(d))
@@ -80,3 +84,39 @@ def test_file_from_another_machine_finds_a_shipped_hand_by_name(tmp_path):
     d["hand"] = "my_hand"
     p.write_text(json.dumps(d))
     assert read_grasps(p)[0].hand_urdf.endswith("elsewhere/venv/allegro_right_hand.urdf")
+
+
+def test_obstacles_are_placed_in_the_file_as_the_verifier_places_them(tmp_path):
+    """A table fixed to the ball is written in the hand root frame at each grasp's ball pose: from
+    the file alone, its plane is tangent to the ball and its coal distance to every hand link is
+    the one of the instance's own placement."""
+    import coal
+    import pinocchio as pin
+
+    inst = load_instance("allegro_sphere_table")
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        t = rng.uniform(inst.payloads[0].position_lower, inst.payloads[0].position_upper)
+        cfg = Configuration(inst, rng.uniform(inst.hand.lower, inst.hand.upper), [(t, np.array([1.0, 0, 0, 0]))])
+        g = make_grasp(cfg, [], {"measure": "q1", "value": 0.0}, {"passed": False}, {"method": "test"})
+        o = read_grasps(write_grasps(tmp_path / "t.json", [g]))[0].obstacles[0]
+        assert o["shape"] == "plane" and o["frame"] == "ball"
+        w, x, y, z = o["quaternion"]
+        M = pin.SE3(pin.Quaternion(w, x, y, z).toRotationMatrix(), np.array(o["position"]))
+        n = M.rotation @ np.array(o["normal"])
+        assert abs(n @ (t - M.translation) - o["offset"] - inst.payloads[0].shape.radius) < 1e-12   # tangent
+        plane = coal.Halfspace(np.array(o["normal"], float), o["offset"])
+        ref = inst.obstacles[0].shape.coal_geometry()
+        for gid, go in enumerate(inst.hand.collision_model.geometryObjects):
+            d = [coal.distance(go.geometry, cfg.geometry_placement(gid), geo, P, coal.DistanceRequest(),
+                               coal.DistanceResult()) for geo, P in ((plane, M), (ref, cfg.obstacle_placement(0)))]
+            assert d[0] == pytest.approx(d[1], abs=1e-12)
+
+
+def test_a_file_without_obstacles_reads_as_none(tmp_path):
+    d = _grasp().to_dict()
+    assert d["obstacles"] == []
+    del d["obstacles"]                     # files written before obstacles were recorded
+    p = tmp_path / "old.json"
+    p.write_text(json.dumps(d))
+    assert read_grasps(p)[0].obstacles == []

@@ -328,14 +328,13 @@ def test_depends_on_is_the_decomposition(paper):
 def test_obstacle_collision_agrees_with_coal():
     inst = load_instance("allegro_sphere_table")
     assert inst.obstacles
-    from cxopt.sets.obstacles import obstacle_placement
     seen = set()
     for part in hand_parts(inst.hand):
         if not hand_parts(inst.hand)[part]:
             continue
         s = ObstacleCollision(inst, part, 0)
         for cfg in _random_cfgs(inst, 15, seed=3):
-            M = obstacle_placement(inst, inst.obstacles[0], cfg)
+            M = cfg.obstacle_placement(0)
             res = coal.CollisionResult()
             direct = False
             for lk in hand_parts(inst.hand)[part]:

@@ -63,6 +63,26 @@ def test_scene_has_every_collision_shape(grasps):
     assert np.linalg.norm(d) == pytest.approx(1.0)
 
 
+def test_a_table_is_drawn_and_the_camera_stays_on_its_free_side(grasps, tmp_path, run_cli):
+    """A plane obstacle is drawn as a patch of it through the payload's tangent point, and the
+    view is taken from its free side (else the picture would show the table's underside)."""
+    g = copy.deepcopy(grasps[0])
+    c = np.array(g.objects[0]["position"])
+    g.obstacles = [{"name": "table", "shape": "plane", "size": [], "normal": [-1.0, 0.0, 0.0], "offset": -0.03,
+                    "frame": "ball", "position": c.tolist(), "quaternion": [1.0, 0.0, 0.0, 0.0]}]
+    scene = grasp_scene(g)
+    table = next(p for p in scene.parts if p.kind == "obstacle")
+    assert np.allclose(table.vertices[:, 0], c[0] + 0.03)                       # on the plane x = c_x + r
+    assert np.allclose(table.vertices.mean(axis=0), c + [0.03, 0.0, 0.0])       # around the tangent point
+    lo, hi = scene.bounds()
+    camera = c + 2.0 * np.max(hi - lo) * view_direction(scene)
+    assert camera[0] < c[0] + 0.03                                               # the free side
+    path = write_grasps(tmp_path / "t.json", [g])
+    for renderer in ("matplotlib", "auto"):
+        code, out, _ = run_cli("show", path, "--renderer", renderer, "--out", tmp_path / f"{renderer}.png")
+        assert code == 0 and (tmp_path / f"{renderer}.png").read_bytes()[:8] == PNG
+
+
 def test_show_writes_png(grasps, tmp_path, run_cli):
     path = write_grasps(tmp_path / "g.jsonl", grasps)
     code, out, _ = run_cli("show", path, "--index", 0, "--renderer", "matplotlib", "--out", tmp_path / "one.png")

@@ -8,20 +8,10 @@ penetration recorded (the paper's own caveat about its grid, sec. V).
 from __future__ import annotations
 
 from ..cxspace import CXSpace
-from ..grasp import Grasp
+from ..grasp import Grasp, make_grasp
 from ..sets.contacts import as_contacts
 from ..sets.verify import Verifier
 from .search import GridRun
-
-
-def payload_objects(instance, cfg) -> list[dict]:
-    """The grasp file's ``objects``: shape fields plus name, pose (hand root frame) and mass."""
-    out = []
-    for p, (t, q) in zip(instance.payloads, cfg.poses):
-        d = dict(p.shape.to_dict())
-        d.update(name=p.name, position=[float(v) for v in t], quaternion=[float(v) for v in q], mass=float(p.mass))
-        out.append(d)
-    return out
 
 
 def grid_grasps(run: GridRun, top: int | None = 10, total_time: float | None = None) -> list[Grasp]:
@@ -36,10 +26,8 @@ def grid_grasps(run: GridRun, top: int | None = 10, total_time: float | None = N
         cand = int(run.survivors[s_i])
         cfg = space.point(run.x_of(cand))
         ver = verifier.verify(cfg)
-        out.append(Grasp(
-            instance=inst.name, hand=inst.hand.name, hand_urdf=str(inst.hand.urdf_path),
-            joints=cfg.joints_by_name, objects=payload_objects(inst, cfg), friction=float(inst.friction),
-            contacts=as_contacts(inst, ver.contacts),
+        out.append(make_grasp(
+            cfg, as_contacts(inst, ver.contacts),
             quality={"measure": inst.quality_measure, "value": float(run.quality[s_i])},
             verification=ver.to_dict(),
             solver={"method": "grid", "resolution": res[0] if len(set(res)) == 1 else list(res),

@@ -9,26 +9,9 @@
 from __future__ import annotations
 
 import coal
-import numpy as np
-import pinocchio as pin
 
 from .base import CXSet
 from .parts import PairSet, hand_parts, joint_coords, link_gids, part_joints
-
-
-def pose_se3(pose) -> pin.SE3:
-    """A :class:`cxopt.geometry.pose.Pose` (position [m], quaternion [w, x, y, z]) as ``pin.SE3``."""
-    w, x, y, z = np.asarray(pose.quaternion, dtype=float)
-    return pin.SE3(pin.Quaternion(w, x, y, z).normalized().toRotationMatrix(), np.asarray(pose.position, float))
-
-
-def obstacle_placement(instance, obstacle, cfg) -> pin.SE3:
-    """Placement of ``obstacle`` in the hand root frame at ``cfg``."""
-    local = pose_se3(obstacle.pose)
-    if obstacle.frame == "hand":
-        return local
-    j = [p.name for p in instance.payloads].index(obstacle.frame)
-    return cfg.payload_placement(j) * local
 
 
 class ObstacleCollision(CXSet):
@@ -38,7 +21,8 @@ class ObstacleCollision(CXSet):
         hand = instance.hand
         self.instance = instance
         self.part = part
-        self.obstacle = instance.obstacles[obstacle]
+        self.k = int(obstacle)
+        self.obstacle = instance.obstacles[self.k]
         self.name = f"obstacle[{part}|{self.obstacle.name}]"
         self.pairs = PairSet(hand, [(g, ("extra", 0)) for g in link_gids(hand, hand_parts(hand)[part])],
                              [self.obstacle.shape.coal_geometry()])
@@ -50,14 +34,13 @@ class ObstacleCollision(CXSet):
         return sorted(out)
 
     def contains(self, cfg) -> bool:
-        M = obstacle_placement(self.instance, self.obstacle, cfg)
+        M = cfg.obstacle_placement(self.k)
         return self.pairs.place(cfg.data, [M]).any_collision()
 
     def smooth(self, sym):
         """Smooth signed distance [m] of each of the part's links to the obstacle (cxopt.nlp.rows)."""
         from ..nlp.rows import obstacle_rows
-        k = list(self.instance.obstacles).index(self.obstacle)
-        return obstacle_rows(sym, hand_parts(self.instance.hand)[self.part], k).expr
+        return obstacle_rows(sym, hand_parts(self.instance.hand)[self.part], self.k).expr
 
 
 class PayloadPayloadCollision(CXSet):
@@ -88,4 +71,4 @@ class PayloadPayloadCollision(CXSet):
         return payload_pair_rows(sym, self.a, self.b).expr
 
 
-__all__ = ["ObstacleCollision", "PayloadPayloadCollision", "obstacle_placement", "pose_se3"]
+__all__ = ["ObstacleCollision", "PayloadPayloadCollision"]

@@ -84,6 +84,18 @@ def convex_hull(points) -> Mesh:
     return P, F
 
 
+def square(centre, normal, half_side: float) -> Mesh:
+    """A square patch of a plane, centred at ``centre`` [m] (3,), normal to ``normal`` (3,), with
+    half side ``half_side`` [m]; both faces drawn."""
+    n = np.asarray(normal, float) / np.linalg.norm(normal)
+    u = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+    u /= np.linalg.norm(u)
+    v = np.cross(n, u)
+    c = np.asarray(centre, float)
+    V = np.array([c + half_side * (a * u + b * v) for a, b in ((-1, -1), (1, -1), (1, 1), (-1, 1))])
+    return V, np.array([(0, 1, 2), (0, 2, 3), (0, 2, 1), (0, 3, 2)], dtype=int)
+
+
 def transform(mesh: Mesh, R: np.ndarray, t: np.ndarray) -> Mesh:
     """The mesh moved by rotation ``R`` (3, 3) and translation ``t`` [m] (3,)."""
     V, F = mesh

@@ -14,7 +14,9 @@ import numpy as np
 
 from ..errors import CxoptError
 from ..grasp import Grasp
-from .scene import HAND_RGBA, PAYLOAD_RGBA, Scene
+from .scene import HAND_RGBA, OBSTACLE_RGBA, PAYLOAD_RGBA, Scene, rotation
+
+_PRIMITIVES = {"sphere": "SPHERE", "box": "BOX", "cylinder": "CYLINDER", "capsule": "CAPSULE", "ellipsoid": "ELLIPSOID"}
 
 
 class RenderUnavailable(CxoptError):
@@ -30,6 +32,8 @@ def render_grasp(grasp: Grasp, scene: Scene, direction: np.ndarray, width: int =
         mujoco = import_mujoco()
     except (CxoptError, RuntimeError) as exc:  # not installed, or an invalid MUJOCO_GL value
         raise RenderUnavailable(f"MuJoCo rendering unavailable ({exc})") from None
+    if any(o["shape"] not in (*_PRIMITIVES, "plane") for o in grasp.obstacles):
+        raise RenderUnavailable("a mesh or polytope obstacle: drawn by the Matplotlib renderer")
     from ..sim.mjcf import build_model
 
     sm = build_model(grasp, source=source)
@@ -62,12 +66,35 @@ def render_grasp(grasp: Grasp, scene: Scene, direction: np.ndarray, width: int =
         background = renderer.render()[..., 0] < 0
         renderer.disable_segmentation_rendering()
         renderer.update_scene(d, cam)
+        _add_obstacles(mujoco, renderer.scene, grasp, scene)
         _add_contacts(mujoco, renderer.scene, scene, 0.12 * span)
         img = renderer.render().copy()
         img[background & (img.sum(axis=-1) < 30)] = 255     # white background (keeps contact marks)
         return img
     finally:
         renderer.close()
+
+
+def _add_obstacles(mujoco, scn, grasp: Grasp, scene: Scene) -> None:
+    """The obstacles as decor geoms: a plane as the scene's square patch of it (a 1 mm plate on
+    its solid side), the other shapes as MuJoCo's primitives of the same sizes."""
+    rgba = np.asarray(OBSTACLE_RGBA, dtype=np.float32)
+    patches = [p for p in scene.parts if p.kind == "obstacle"]
+    for obj, part in zip(grasp.obstacles, patches):
+        if scn.ngeom >= scn.maxgeom:
+            return
+        if obj["shape"] == "plane":
+            V = part.vertices
+            e1, e2 = V[1] - V[0], V[3] - V[0]
+            h = np.linalg.norm(e1) / 2
+            R = np.column_stack([e1 / (2 * h), e2 / (2 * h), np.cross(e1, e2) / (4 * h * h)])
+            kind, size, pos = "BOX", [h, h, 0.0005], V.mean(axis=0) - 0.0005 * R[:, 2]
+        else:
+            kind, size, pos, R = _PRIMITIVES[obj["shape"]], obj["size"], obj["position"], rotation(obj["quaternion"])
+        mujoco.mjv_initGeom(scn.geoms[scn.ngeom], getattr(mujoco.mjtGeom, f"mjGEOM_{kind}"),
+                            np.array((list(size) + [0.0, 0.0, 0.0])[:3], float), np.asarray(pos, float),
+                            np.asarray(R, float).ravel(), rgba)
+        scn.ngeom += 1
 
 
 def _add_contacts(mujoco, scn, scene: Scene, length: float) -> None:

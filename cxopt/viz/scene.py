@@ -19,11 +19,12 @@ from . import meshes
 
 HAND_RGBA = (0.62, 0.66, 0.74, 1.0)
 PAYLOAD_RGBA = (0.95, 0.55, 0.2, 0.45)
+OBSTACLE_RGBA = (0.45, 0.6, 0.45, 0.3)
 
 
 @dataclass
 class Part:
-    """One drawn solid: ``kind`` "hand" or "payload", ``name`` its link or payload name,
+    """One drawn solid: ``kind`` "hand", "payload" or "obstacle", ``name`` its link's or its own name,
     ``vertices`` shape=(n, 3) [m] and ``faces`` shape=(m, 3) in the hand root frame."""
 
     kind: str
@@ -43,6 +44,8 @@ class Scene:
     normals: np.ndarray
     links: list[str] = field(default_factory=list)
     payload_centres: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    planes: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
+    """Plane obstacles: (a point [m], the unit normal toward the free side)."""
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         allv = np.vstack([p.vertices for p in self.parts] + [self.points.reshape(-1, 3)])
@@ -127,9 +130,23 @@ def grasp_scene(grasp: Grasp, source=None) -> Scene:
                                 obj["position"])
         parts.append(Part("payload", obj["name"], V, F, PAYLOAD_RGBA))
         centres.append(obj["position"])
+    planes = []
+    hand_size = max(np.ptp(np.vstack([p.vertices for p in parts if p.kind == "hand"] or [np.zeros((1, 3))]), axis=0).max(), 0.05)
+    for i, obj in enumerate(grasp.obstacles):
+        R, t = rotation(obj["quaternion"]), np.asarray(obj["position"], float)
+        if obj["shape"] == "plane":       # a patch of it around the payloads, the size of the hand
+            n = R @ np.asarray(obj["normal"], float)
+            n /= np.linalg.norm(n)
+            c = np.mean(centres, axis=0) if centres else t
+            c = c - (n @ (c - t) - obj["offset"] / np.linalg.norm(obj["normal"])) * n
+            V, F = meshes.square(c, n, 0.5 * hand_size)
+            planes.append((c, n))
+        else:
+            V, F = meshes.transform(payload_mesh(obj, source, f"obstacles[{i}]."), R, t)
+        parts.append(Part("obstacle", obj["name"], V, F, OBSTACLE_RGBA))
     pts = np.array([c.point for c in grasp.contacts], float).reshape(-1, 3)
     nrm = np.array([c.normal for c in grasp.contacts], float).reshape(-1, 3)
-    return Scene(parts, pts, nrm, [c.link for c in grasp.contacts], np.array(centres, float).reshape(-1, 3))
+    return Scene(parts, pts, nrm, [c.link for c in grasp.contacts], np.array(centres, float).reshape(-1, 3), planes)
 
 
 def view_direction(scene: Scene) -> np.ndarray:
@@ -138,7 +155,8 @@ def view_direction(scene: Scene) -> np.ndarray:
     Candidates on a sphere are scored by how many contacts face the camera (normal · d > −0.2),
     and how spread out they appear (smallest projected distance between two of them), among the
     directions 37° to 63° off the line from the hand root frame's origin to the payload (an oblique view of the
-    open side of the hand).
+    open side of the hand). A camera on the solid side of a plane obstacle would look through
+    it: such directions are left out (and the oblique band too when no direction in it is left).
     """
     hand = np.vstack([p.vertices for p in scene.parts if p.kind == "hand"] or [np.zeros((1, 3))])
     centre = scene.payload_centres.mean(axis=0) if len(scene.payload_centres) else hand.mean(axis=0)
@@ -152,11 +170,15 @@ def view_direction(scene: Scene) -> np.ndarray:
     cands = cands[np.abs(cands[:, 2]) < 0.9]          # not straight down the vertical axis
     pts, nrm = scene.points, scene.normals
     scale = max(np.ptp(hand, axis=0).max(), 1e-3)
+    lo, hi = scene.bounds()
+    camera = centre + 2.0 * float(np.max(hi - lo)) * cands        # about where the renderers put it
+    for p0, n in scene.planes:
+        cands, camera = cands[(camera - p0) @ n > 0], camera[(camera - p0) @ n > 0]
+    oblique = (cands @ away > 0.45) & (cands @ away < 0.8)   # 37° to 63° off the palm-to-payload line
+    if oblique.any():
+        cands = cands[oblique]
     best, best_score = away, -np.inf
     for d in cands:
-        cos = float(d @ away)
-        if not 0.45 < cos < 0.8:                        # oblique: 37° to 63° off the palm-to-payload line
-            continue
         score = 0.0
         if len(pts):
             score += float(np.mean(nrm @ d > -0.2))
