@@ -207,3 +207,57 @@ def test_sd_lower_bound_is_below_the_exact_sd(files, name):
         assert np.all(m.sd_lower_bound(p) <= m.sd(p) + 1e-12)
     h = m.resolution
     assert np.all(m.sd(near) - m.sd_lower_bound(near) <= 2 * np.sqrt(3) * h / 2 + 1e-12)
+
+
+# ------------------------------------------------------------------ penetration into the solid
+# Two Allegro links of committed allegro_mesh grasps, each a box in the peanut's frame: coal's
+# BVH distance read them 0.103 and 0.012 mm deep (the depth into one triangle), where an outside
+# check measured 0.55 and 0.29 mm into the solid (and a normal 76° off the surface for the second).
+PEANUT_LINKS = [
+    ((0.0098, 0.01375, 0.01335),
+     [[0.05142136886771642, 0.4122808937807155, -0.9096044785768949],
+      [-0.9295973382566791, 0.35262014511465173, 0.10727451685008527],
+      [0.36497209691956944, 0.8400496996503816, 0.4013874320247662]],
+     [0.050130202717033154, 0.0077638093620314395, 0.011557688449130535]),
+    ((0.0098, 0.01375, 0.0192),
+     [[0.9065813084606894, -0.35897547143195724, 0.22191652047540078],
+      [0.2202266005454623, 0.8509548573268836, 0.4768396745280038],
+      [-0.36001468798077435, -0.38342201515039176, 0.8505157157490502]],
+     [-0.002847063579087125, 0.01843042622417183, -0.03278134188326761])]
+
+
+@pytest.mark.parametrize("half, R, t", PEANUT_LINKS)
+def test_a_link_in_a_mesh_is_measured_into_the_solid(half, R, t):
+    """The depth is bracketed by the deepest of 6·41² points of the box's faces inside the mesh
+    (the mesh's exact point distance, a lower bound) and the translation that separates them (an
+    upper bound, checked); coal's own depth lies below that lower bound."""
+    m = TriangleMesh(PEANUT)
+    box = coal.Box(*(2 * np.asarray(half)))
+    R, t = np.asarray(R), np.asarray(t)
+    T = coal.Transform3s(R, t)
+    res = coal.DistanceResult()
+    coal.distance(box, T, m.coal_geometry(), coal.Transform3s(), coal.DistanceRequest(), res)
+    depth, on_mesh, on_link, normal = m.penetration(box, T, np.asarray(res.getNearestPoint1()), -np.asarray(res.normal))
+    from cxopt.geometry.penetration import surface_samples
+
+    dense = surface_samples(box, 41) @ R.T + t
+    lower = -m.sd(dense).min()
+    assert lower - 1e-9 <= depth <= lower + 2e-5
+    assert -res.min_distance < lower - 1e-4                      # what coal alone reported
+    moved = coal.Transform3s(R, t + (depth + 2e-6) * normal)     # the translation separates them (coal: 1 µm)
+    assert not coal.collide(box, moved, m.coal_geometry(), coal.Transform3s(), coal.CollisionRequest(), coal.CollisionResult())
+    assert m.sd(dense + (depth + 2e-6) * normal).min() > 0
+    assert abs(m.sd(on_mesh[None])[0]) < 1e-6                  # the contact point is on the surface
+    d_n = m.sd_normal(on_mesh[None] + 1e-5 * normal)[1][0]
+    assert np.degrees(np.arccos(np.clip(d_n @ normal, -1, 1))) < 10.0   # the normal is the surface's
+    assert np.linalg.norm(on_link - (on_mesh - depth * normal)) < 1e-6
+
+
+def test_apart_or_convex_keeps_coal_s_distance(files):
+    m = TriangleMesh(PEANUT)
+    box = coal.Box(0.01, 0.01, 0.01)
+    T = coal.Transform3s(np.eye(3), np.array([0.2, 0.0, 0.0]))
+    assert m.penetration(box, T, np.array([0.195, 0, 0]), np.array([1.0, 0, 0])) is None
+    ball = TriangleMesh(files / "ball.obj")
+    if ball.mesh.is_convex:
+        assert ball.penetration(box, coal.Transform3s(), np.zeros(3), np.array([1.0, 0, 0])) is None

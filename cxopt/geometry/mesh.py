@@ -287,6 +287,12 @@ class TriangleMesh(Shape):
         t = rng.uniform(-self.smooth_band, self.smooth_band, n)
         return np.asarray(surf) + t[:, None] * self._fn[fi]  # |sd| <= |t|
 
+    def penetration(self, geometry, T, hint_point, hint_normal):
+        if self.mesh.is_convex:          # coal.Convex: EPA's depth is exact
+            return None
+        from .penetration import mesh_penetration
+        return mesh_penetration(self, geometry, T, hint_point, hint_normal)
+
     # ------------------------------------------------------------------ misc
     def coal_geometry(self):
         import coal

@@ -52,6 +52,14 @@ class Shape(ABC):
     def to_dict(self) -> dict:
         """Grasp-file fields of the shape: ``shape``, ``size`` (and ``vertices``/``mesh``/``scale``)."""
 
+    def penetration(self, geometry, T, hint_point: np.ndarray, hint_normal: np.ndarray):
+        """The depth [m] of a convex hand geometry (coal, placed at ``T`` in this shape's frame)
+        in this shape, with the contact point on it, the link's point and the outward normal
+        (this shape's frame), for shapes whose coal distance does not measure it (a non-convex
+        mesh: :mod:`cxopt.geometry.penetration`); None when they do not overlap, and for every
+        shape whose coal geometry is convex, where coal's own (EPA) depth is exact."""
+        return None
+
     def sd_lower_bound(self, p: np.ndarray) -> np.ndarray | None:
         """A lower bound [m] on :meth:`sd` at local points ``p``, shape=(N, 3) -> shape=(N,),
         cheaper than the exact query, for a broad phase; None where the shape offers none (its

@@ -235,7 +235,7 @@ def run_grid(instance, counts: list[int] | None = None, *, sets: str = "all", ma
     say(f"{int(alive.sum())} free of self-collision")
 
     # per-row contacts of the active fingers and per-pose contacts of the passive parts
-    finder = ContactFinder(instance)
+    finder = ContactFinder(instance, exact_depth=False)
     plinks = hand_parts(hand)
     row_contacts: dict[tuple[int, int], list[LinkDistance]] = {}
     pose_contacts: dict[int, list[LinkDistance]] = {}

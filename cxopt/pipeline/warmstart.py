@@ -77,7 +77,7 @@ class WarmStarter:
         self.instance = instance
         self.settings = settings or WarmStartSettings()
         self.space = CXSpace(instance)
-        self.finder = ContactFinder(instance)
+        self.finder = ContactFinder(instance, exact_depth=False)
         self.quality = QualityAtLeast(instance, q_min=0.0, finder=self.finder)
         parts = hand_parts(instance.hand)
         with_geometry = set(self.finder.links)

@@ -5,15 +5,19 @@ link's collision objects and the posed payload shape (GJK when apart, EPA depth 
 penetrating) is taken; the link's object with the smallest signed distance gives the contact.
 A contact exists when that distance is ≤ ``tolerance``. Its point is coal's witness point on the
 payload's surface, its normal the payload's outward normal there (opposite coal's link→payload
-normal), both in the hand root frame; ``signed_distance`` < 0 is a penetration depth.
+normal), both in the hand root frame; ``signed_distance`` < 0 is a penetration depth. Where
+coal's depth is not the depth into the payload's solid (a non-convex mesh), the payload measures
+it itself, with its own contact point and normal (:mod:`cxopt.geometry.penetration`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import coal
 import numpy as np
 
+from ..geometry.shape import Shape
 from ..grasp import Contact
 from .parts import PairSet
 
@@ -39,10 +43,16 @@ class LinkDistance:
 
 
 class ContactFinder:
-    """Distances and contacts between the hand's links and the instance's payloads."""
+    """Distances and contacts between the hand's links and the instance's payloads.
 
-    def __init__(self, instance, links: list[str] | None = None):
+    ``exact_depth``: penetrations measured into the payload's solid where coal's depth is not
+    (a non-convex mesh; ~3 ms a penetrating link, so the warm starter's and the grid's many
+    samples keep coal's depth, and the verifier measures the points they lead to).
+    """
+
+    def __init__(self, instance, links: list[str] | None = None, *, exact_depth: bool = True):
         self.instance = instance
+        self.exact_depth = bool(exact_depth)
         hand = instance.hand
         self._geo = hand.link_geometries
         self.links = [lk for lk in (links or hand.links) if lk in self._geo]
@@ -69,15 +79,43 @@ class ContactFinder:
             links = self._maybe_within(data, placement, links, j, upto)
             if not links:
                 return []
-        results = self._group(links, j).place(data, [placement]).distances()
+        group = self._group(links, j).place(data, [placement])
+        results = group.distances()
+        shape = self.instance.payloads[j].shape
         out, k = [], 0
         for lk in links:
             n = len(self._geo[lk])
-            res = min(results[k:k + n], key=lambda r: r.min_distance)
+            deep = [self._deeper(shape, group, k + i, results[k + i], placement, lk, j) for i in range(n)]
             k += n
-            if res.min_distance <= upto:
-                out.append(_link_distance(lk, j, res, placement))
+            best = min(deep, key=lambda d: d.distance)
+            if best.distance <= upto:
+                out.append(best)
         return out
+
+    def _deeper(self, shape, group: PairSet, pair: int, res, placement, link: str, j: int) -> LinkDistance:
+        """Pair ``pair``'s coal result as a :class:`LinkDistance`, unless the payload measures a
+        penetration itself (:meth:`~cxopt.geometry.shape.Shape.penetration`: a non-convex mesh,
+        where coal's depth is the depth into one triangle, not into the solid)."""
+        d = _link_distance(link, j, res, placement)
+        if not self.exact_depth or (d.distance >= 0.0 and not self._inside(shape, d, placement)):
+            return d
+        gid = group.pairs[pair][0]
+        M = placement.actInv(group.data.oMg[gid])
+        R = placement.rotation
+        deep = shape.penetration(group.model.geometryObjects[gid].geometry, coal.Transform3s(M.rotation, M.translation),
+                                 placement.actInv(d.hand_point), R.T @ d.normal)
+        if deep is None:
+            return d
+        depth, on_payload, on_link, normal = deep
+        return LinkDistance(link, j, -depth, placement.act(on_payload), placement.act(on_link), R @ normal)
+
+    @staticmethod
+    def _inside(shape, d: LinkDistance, placement) -> bool:
+        """Whether coal's witness point on the link lies inside a payload that measures its own
+        penetrations (a link wholly inside a mesh crosses no triangle: coal finds a gap)."""
+        if type(shape).penetration is Shape.penetration:
+            return False
+        return bool(shape.sd(placement.actInv(d.hand_point)[None])[0] < 0.0)
 
     def _maybe_within(self, data, placement, links: tuple[str, ...], j: int, upto: float) -> tuple[str, ...]:
         """The ``links`` that may lie within ``upto`` [m] of payload ``j``: a broad phase for
