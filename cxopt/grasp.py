@@ -44,7 +44,8 @@ class Grasp:
     ``obstacles``: the instance's fixed obstacles placed at this grasp, one dict each with ``name``,
     the shape fields (a plane: ``normal`` and ``offset`` [m] in its own frame, solid where
     normal·p ≤ offset), ``frame`` (what it is fixed to) and ``position``/``quaternion`` in the hand
-    root frame.
+    root frame. ``frame``: the name of that root link of the URDF (every pose and point of the
+    file is in its frame).
     """
 
     instance: str
@@ -59,6 +60,7 @@ class Grasp:
     solver: dict[str, Any] = field(default_factory=dict)
     loads: dict[str, Any] = field(default_factory=dict)
     obstacles: list[dict[str, Any]] = field(default_factory=list)
+    frame: str = ""
 
     @property
     def verified(self) -> bool:
@@ -71,12 +73,8 @@ class Grasp:
     def to_dict(self, relative_to: Path | None = None) -> dict[str, Any]:
         """JSON-ready dict; ``hand_urdf`` and mesh paths relative to ``relative_to`` when given."""
         fields = asdict(self)
-        d = {"schema": SCHEMA}
-        for k, v in fields.items():          # the obstacles beside the payloads, as they are placed
-            if k != "obstacles":
-                d[k] = v
-            if k == "objects":
-                d["obstacles"] = fields["obstacles"]
+        first = ("instance", "hand", "hand_urdf", "frame", "joints", "objects", "obstacles")
+        d = {"schema": SCHEMA, **{k: fields[k] for k in first}, **{k: v for k, v in fields.items() if k not in first}}
         if relative_to is not None:
             d["hand_urdf"] = _rel(d["hand_urdf"], relative_to)
             for obj in d["objects"] + d["obstacles"]:
@@ -166,7 +164,7 @@ def _parse(d: Any, source: Path, where: str) -> Grasp:
                  verification=_need(d, "verification", dict, source, where),
                  solver=_need(d, "solver", dict, source, where),
                  loads=d.get("loads", {}) if isinstance(d.get("loads", {}), dict) else {},
-                 obstacles=obstacles)
+                 obstacles=obstacles, frame=_need(d, "frame", str, source, where) if "frame" in d else "")
 
 
 def _solid(obj: Any, source: Path, w: str, shapes: tuple[str, ...]) -> dict:
@@ -258,6 +256,16 @@ def make_grasp(cfg, contacts: list[Contact], quality: dict, verification: dict, 
         w, x, y, z = pin.Quaternion(M.rotation).coeffs()[[3, 0, 1, 2]]
         obstacles.append({"name": o.name, **o.shape.to_dict(), "frame": o.frame,
                           "position": list(map(float, M.translation)), "quaternion": [float(w), float(x), float(y), float(z)]})
+    quality = dict(quality)
+    if "measure" in quality:      # what an outside check needs to compute the same number
+        quality.update(friction_edges=int(inst.friction_edges), torque_about="payload origin",
+                       torque_scale=[float(inst.torque_scale if inst.torque_scale is not None
+                                           else p.shape.bounding_radius) for p in inst.payloads])
+    th = inst.thresholds
+    verification = {**verification, "tolerances": {
+        "penetration": th.penetration_tolerance, "contact": th.contact_tolerance, "self_margin": th.self_margin,
+        "singularity_min": th.singularity_min, "q_min": th.q_min}}
     return Grasp(instance=inst.name, hand=inst.hand.name, hand_urdf=str(inst.hand.urdf_path),
                  joints=cfg.joints_by_name, objects=objects, friction=float(inst.friction), contacts=list(contacts),
-                 quality=dict(quality), verification=dict(verification), solver=dict(solver), obstacles=obstacles)
+                 quality=quality, verification=verification, solver=dict(solver), obstacles=obstacles,
+                 frame=inst.hand.root)

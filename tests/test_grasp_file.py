@@ -120,3 +120,15 @@ def test_a_file_without_obstacles_reads_as_none(tmp_path):
     p = tmp_path / "old.json"
     p.write_text(json.dumps(d))
     assert read_grasps(p)[0].obstacles == []
+
+
+def test_the_file_says_how_it_was_checked(tmp_path):
+    """The root link the poses are in, Q1's conventions (cone edges, torque scale per payload)
+    and the tolerances of the verification travel with each grasp."""
+    inst = load_instance("allegro_two_spheres")
+    d = json.loads(write_grasps(tmp_path / "g.json", [_grasp("allegro_two_spheres")]).read_text())
+    assert d["frame"] == inst.hand.root == inst.hand.model.frames[1].name
+    assert d["quality"]["friction_edges"] == inst.friction_edges
+    assert d["quality"]["torque_scale"] == [p.shape.radius for p in inst.payloads]
+    assert d["verification"]["tolerances"]["penetration"] == inst.thresholds.penetration_tolerance
+    assert read_grasps(tmp_path / "g.json")[0].frame == inst.hand.root
