@@ -259,8 +259,7 @@ def make_grasp(cfg, contacts: list[Contact], quality: dict, verification: dict, 
     quality = dict(quality)
     if "measure" in quality:      # what an outside check needs to compute the same number
         quality.update(friction_edges=int(inst.friction_edges), torque_about="payload origin",
-                       torque_scale=[float(inst.torque_scale if inst.torque_scale is not None
-                                           else p.shape.bounding_radius) for p in inst.payloads])
+                       torque_scale=[inst.torque_length(p) for p in inst.payloads])
     th = inst.thresholds
     verification = {**verification, "tolerances": {
         "penetration": th.penetration_tolerance, "contact": th.contact_tolerance, "self_margin": th.self_margin,

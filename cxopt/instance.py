@@ -133,6 +133,11 @@ class Instance:
     def payload(self, name: str) -> Payload:
         return next(p for p in self.payloads if p.name == name)
 
+    def torque_length(self, payload: Payload) -> float:
+        """Q1's torque scale L [m] for ``payload``: the instance's ``torque_scale``, else the
+        payload's bounding radius."""
+        return float(self.torque_scale if self.torque_scale is not None else payload.shape.bounding_radius)
+
 
 # ---------------------------------------------------------------------------------------------
 def shipped_instances() -> dict[str, Path]:

@@ -136,8 +136,7 @@ class WrenchSurrogate:
                     F = ca.SX.sym(f"f_{j}_{k}", 3, 2 * d)
                     slots.append(Slot(f"{names[j]}#{k}", j, F, ca.mtimes(P, a), ca.mtimes(N, a),
                                       ca.mtimes(D, a), ca.mtimes(G, a), a, None))
-        L = [inst.torque_scale if inst.torque_scale is not None else p.shape.bounding_radius
-             for p in inst.payloads]
+        L = [inst.torque_length(p) for p in inst.payloads]
         mu = inst.friction * math.cos(math.pi / inst.friction_edges)
         return cls(d, u, s, w, list(candidates), slots, mu, L, float(cone_epsilon), [t for _, t in sym.poses])
 

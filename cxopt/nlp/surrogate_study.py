@@ -134,7 +134,7 @@ def study(instance_name: str, grasps: int, seed: int, *, jit: bool | None = None
         sigma = float(sur.sigma.min()) if sur.success else np.nan
         pts = np.array([c.point for c in sur.contacts])
         nrm = -np.array([c.normal for c in sur.contacts])
-        L = inst.torque_scale if inst.torque_scale is not None else inst.payloads[0].shape.bounding_radius
+        L = inst.torque_length(inst.payloads[0])
         q_smooth = q1(pts, nrm, inst.friction, res.poses[0][0], n_edges=inst.friction_edges, torque_scale=L,
                       forces_only=d == 3) if len(pts) else 0.0
         rows.append({"sigma": sigma, "q1": float(ver.quality), "q1_smooth": float(q_smooth),

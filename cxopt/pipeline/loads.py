@@ -63,7 +63,7 @@ def grasp_loads(instance, cfg, contacts, *, force_closure: bool = False) -> dict
                               n_edges=instance.friction_edges, f_min=F_MIN, lp_check=not closure)
             weight[f"gravity {axis}"] = {"feasible": res.feasible, "status": res.status,
                                          "forces": per_link(res.forces) if res.feasible else None}
-        L = instance.torque_scale if instance.torque_scale is not None else p.shape.bounding_radius
+        L = instance.torque_length(p)
         tests = resist_test_wrenches(pts, nrm, instance.friction, center, n_edges=instance.friction_edges,
                                      f_min=F_MIN, torque_scale=L, lp_check=not closure)
         out[p.name] = {"contacts": [d.link for d in mine], "f_min": F_MIN, "weight": weight,

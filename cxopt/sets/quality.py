@@ -50,7 +50,7 @@ class QualityAtLeast(CXSet):
                 out.append(np.zeros((0, d)))
                 continue
             center = p.position if centers is None else centers[j]
-            L = inst.torque_scale if inst.torque_scale is not None else p.shape.bounding_radius
+            L = inst.torque_length(p)
             out.append(primitive_wrenches(np.array([c.point for c in mine]), -np.array([c.normal for c in mine]),
                                           inst.friction, np.asarray(center, float), n_edges=inst.friction_edges,
                                           torque_scale=L, forces_only=self.measure == "q1_forces"))
