@@ -87,10 +87,7 @@ def mesh_penetration(mesh, geometry, T: coal.Transform3s, hint_point: np.ndarray
         probes.append(samples @ R.T + t)
     P = np.vstack(probes)
     d, n = mesh.sd_normal(P)
-    inside = d < 0
-    if isinstance(geometry, coal.Sphere):
-        inside |= d - float(geometry.radius) < 0
-    if not overlaps(np.zeros(3)) and not inside.any():
+    if not overlaps(np.zeros(3)) and not (d < 0).any():   # apart, or wholly inside (a probe is)
         return None
     anchor = P[int(np.argmin(d))]             # the deepest probe: out of the solid once the link is
 
@@ -107,7 +104,7 @@ def mesh_penetration(mesh, geometry, T: coal.Transform3s, hint_point: np.ndarray
         lo, hi = 0.0, max(1e-4, 2.0 * float(-d.min()))
         while bad(hi * u) and hi < REACH:
             lo, hi = hi, 2.0 * hi
-        if hi >= REACH or hi - lo <= 0.0 or lo >= best:
+        if hi >= REACH or lo >= best:
             continue
         while hi - lo > TOLERANCE:
             mid = 0.5 * (lo + hi)
@@ -115,7 +112,7 @@ def mesh_penetration(mesh, geometry, T: coal.Transform3s, hint_point: np.ndarray
         if hi < best:
             best, best_u = hi, u
     if best_u is None:
-        return REACH, t, t, directions[0] / (np.linalg.norm(directions[0]) or 1.0)
+        return REACH, t, t, n[0]             # deeper than REACH: reported that deep (verification fails)
     res = coal.DistanceResult()
     coal.distance(geometry, coal.Transform3s(R, t + best * best_u), bvh, identity, coal.DistanceRequest(), res)
     on_mesh = np.asarray(res.getNearestPoint2(), float)

@@ -21,6 +21,8 @@ from itertools import permutations, product
 
 import numpy as np
 
+from ..configuration import placement
+
 JOINT_TOL = float(np.radians(1.0))   # [rad]
 POSITION_TOL = 1e-3                  # [m], payload positions
 ROTATION_TOL = float(np.radians(1.0))   # [rad], payload orientations
@@ -97,17 +99,10 @@ def same_pose(a: tuple, b: tuple) -> bool:
         return False
     if isinstance(sym, str) and sym == "all":
         return True
-    Ra, Rb = _rotation(qa), _rotation(qb)
+    Ra, Rb = placement(ta, qa).rotation, placement(tb, qb).rotation
     if isinstance(sym, str):                       # "axis": compare the axes, up to sign
         return float(np.arccos(min(1.0, abs(float(Ra[:, 2] @ Rb[:, 2]))))) <= ROTATION_TOL
     return min(_turn(Ra.T @ Rb @ S) for S in sym) <= ROTATION_TOL
-
-
-def _rotation(q) -> np.ndarray:
-    w, x, y, z = np.asarray(q, float) / np.linalg.norm(q)
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
 
 
 def same_grasp(a: GraspPoint, b: GraspPoint) -> bool:
