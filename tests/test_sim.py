@@ -188,10 +188,44 @@ def test_bad_grasp_inputs(good):
 
 
 def test_convex_pieces_of_a_peanut(tmp_path):
+    """The pieces cover the solid, their hulls reach at most ~0.2 mm outside its surface (checked
+    on 20 000 fresh points a hull), where one hull alone reaches more than 3 mm out at the waist."""
+    from scipy.spatial import ConvexHull, Delaunay
+
+    from cxopt.geometry.mesh import TriangleMesh
+
     V, F = peanut_obj(tmp_path / "p.obj")
-    dec = convex_pieces(V, F)
-    assert len(dec.pieces) > 1 and dec.excess < 0.03
-    assert sum(dec.volumes) == pytest.approx(mesh_volume(V, F), rel=1e-9)   # slab volumes are exact
+    mesh = TriangleMesh(tmp_path / "p.obj")
+    dec = convex_pieces(V, F, mesh.sd)
+    assert len(dec.pieces) > 1 and dec.deviation <= 2e-4
+    assert sum(dec.volumes) >= mesh_volume(V, F) and dec.excess < 0.01
+    rng = np.random.default_rng(1)
+    inside = rng.uniform(V.min(axis=0), V.max(axis=0), (20000, 3))
+    inside = inside[mesh.sd(inside) < 0]
+    covered = np.zeros(len(inside), bool)
+    for P in dec.pieces:
+        covered |= Delaunay(P).find_simplex(inside) >= 0
+    assert covered.all()
+    worst = 0.0
+    for P in dec.pieces:
+        h = ConvexHull(P)
+        tri = P[h.simplices]
+        area = np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+        k = rng.choice(len(tri), 20000, p=area / area.sum())
+        u, v = rng.random((2, 20000))
+        u, v = np.where(u + v > 1, 1 - u, u), np.where(u + v > 1, 1 - v, v)
+        pts = tri[k, 0] + u[:, None] * (tri[k, 1] - tri[k, 0]) + v[:, None] * (tri[k, 2] - tri[k, 0])
+        worst = max(worst, float(mesh.sd(pts).max()))
+    assert worst < 3e-4
+    assert convex_pieces(V, F, mesh.sd, max_pieces=1).deviation > 3e-3   # one hull bridges the waist
+
+
+def test_urdf_joint_friction_is_replaced(good):
+    """The Allegro URDF's <dynamics friction> (5–12 N·m) would lock the 5 N·m/rad servos."""
+    sm = build_model(good)
+    assert np.all(sm.model.dof_frictionloss[sm.dofadr] == 0.0)
+    sm = build_model(good, HoldParams(joint_frictionloss=0.01))
+    assert np.allclose(sm.model.dof_frictionloss[sm.dofadr], 0.01)
 
 
 def test_params_overrides():
@@ -234,6 +268,31 @@ def test_validate_cli(good, tmp_path, run_cli):
     assert doc["files"][0]["summary"]["instances"]["constructed"]["success_rate"] == 1.0
     assert doc["params"]["kp"] == HoldParams().kp
     assert (tmp_path / "s.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_hold_stats_of_a_validate_file(good, tmp_path, run_cli, capsys):
+    """``python -m cxopt.sim.stats`` reads the validate file and the grasp files it names."""
+    from cxopt.sim.stats import hold_stats, main as stats_main
+
+    strong, weak = copy.deepcopy(good), copy.deepcopy(good)
+    strong.quality = {**good.quality, "value": 0.3}
+    weak.quality = {**good.quality, "value": 0.01}
+    weak.joints = {j: 0.0 for j in good.joints}                    # an open hand: drops
+    for g in (strong, weak):
+        g.verification = {**(good.verification or {}), "max_penetration": 0.0}
+    path = write_grasps(tmp_path / "g.jsonl", [strong, weak])
+    assert run_cli("validate", path, "--out", tmp_path / "v.json")[0] == 0
+    s = hold_stats(tmp_path / "v.json")
+    assert s.q_held == [0.3] and s.q_dropped == [0.01]
+    assert s.best_held == {"constructed": (True, 0.3)}
+    assert len(s.depth_gap) == 2 and abs(s.depth_gap[0]) < 1e-4   # contacts within 0.1 mm of the ball
+    assert stats_main([str(tmp_path / "v.json")]) == 0
+    assert "held 1 of 2" in capsys.readouterr().out
+    (tmp_path / "bad.json").write_text("[1, 2]")
+    for bad in (tmp_path / "bad.json", tmp_path / "missing.json"):
+        assert stats_main([str(bad)]) == 2
+        err = capsys.readouterr().err
+        assert len(err.strip().splitlines()) == 1 and str(bad) in err
 
 
 def test_validate_cli_errors(good, tmp_path, run_cli):

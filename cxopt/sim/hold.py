@@ -49,6 +49,9 @@ class HoldResult:
     ``penetration``: deepest initial hand–payload penetration [m] (0 if none).
     ``settle_displacement`` [m] / ``settle_rotation_deg``: drift after squeeze and settle.
     ``squeeze_contacts``: number of contacts the squeeze used; ``wall_time``: seconds taken.
+    ``mesh_hull_excess`` / ``mesh_hull_deviation`` [m]: a mesh payload's convex pieces, their hull
+    volume over the mesh's less one and how far they reach outside its surface (largest of the
+    grasp's payloads; 0 for primitives).
     """
 
     passed: bool
@@ -59,6 +62,7 @@ class HoldResult:
     directions: list[DirectionResult] = field(default_factory=list)
     squeeze_contacts: int = 0
     mesh_hull_excess: float = 0.0
+    mesh_hull_deviation: float = 0.0
     wall_time: float = 0.0
 
     def to_dict(self) -> dict:
@@ -166,12 +170,12 @@ def settle(grasp: Grasp, params: HoldParams = HoldParams(),
     d.ctrl[:] = clip(sm.q0)
     mujoco.mj_forward(m, d)
     ref = d.qpos.copy()
-    excess = max(sm.mesh_excess, default=0.0)
+    hull = dict(mesh_hull_excess=max(sm.mesh_excess, default=0.0),
+                mesh_hull_deviation=max(sm.mesh_deviation, default=0.0))
 
     pen = penetration_depth(mujoco, sm, d)
     if pen > params.max_penetration:
-        return None, HoldResult(False, "penetration", pen, mesh_hull_excess=excess,
-                                wall_time=time.perf_counter() - t0)
+        return None, HoldResult(False, "penetration", pen, **hull, wall_time=time.perf_counter() - t0)
 
     contacts = _contacts(mujoco, sm, d, grasp, params, source)
     target = clip(sm.q0 + squeeze_delta(mujoco, sm, d, contacts, params.squeeze_depth))
@@ -182,7 +186,7 @@ def settle(grasp: Grasp, params: HoldParams = HoldParams(),
     mujoco.mj_step(m, d, nstep=max(1, round(params.settle_time / params.timestep)))
     drift = _payload_error(sm, d.qpos, ref)
     result = HoldResult(False, "dropped", pen, drift[0], drift[1], squeeze_contacts=len(contacts),
-                        mesh_hull_excess=excess, wall_time=time.perf_counter() - t0)
+                        **hull, wall_time=time.perf_counter() - t0)
     if not np.all(np.isfinite(d.qpos)):
         result.status = "unstable"
         return None, result

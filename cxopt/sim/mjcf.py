@@ -33,7 +33,8 @@ class SimModel:
     addresses, shape=(n,); ``q0`` the grasp's joint values [rad], shape=(n,); ``payload_bodies``
     body ids per object; ``payload_geoms`` geom ids per object; ``hand_geoms`` every hand geom id;
     ``payload_qadr`` the 7 qpos addresses (position, wxyz quaternion) of each payload's free joint;
-    ``masses`` [kg] per object; ``mesh_excess`` hull excess of a mesh payload's pieces (0 if exact).
+    ``masses`` [kg] per object; ``mesh_excess`` hull excess of a mesh payload's pieces (0 if exact),
+    ``mesh_deviation`` [m] how far their hulls reach outside its surface (0 if exact).
     """
 
     model: object
@@ -49,6 +50,7 @@ class SimModel:
     hand_geoms: list[int]
     masses: list[float]
     mesh_excess: list[float]
+    mesh_deviation: list[float]
 
     def initial_qpos(self) -> np.ndarray:
         """The grasp's configuration as a MuJoCo qpos, shape=(nq,) (payload poses from ``qpos0``;
@@ -143,16 +145,18 @@ def build_model(grasp: Grasp, params: HoldParams = HoldParams(), source=None) ->
             raise HandError(urdf, f"joint {j.name}", "only revolute and prismatic joints are supported")
         j.armature = params.armature
         j.damping = [params.joint_damping, 0.0, 0.0]
+        j.frictionloss = params.joint_frictionloss
         joints.append(j.name)
         act = spec.add_actuator(name=f"servo:{j.name}", target=j.name)
         act.trntype = mujoco.mjtTrn.mjTRN_JOINT
         act.set_to_position(kp=params.kp, kv=params.kv, inheritrange=True)
     q0 = _check_joints(grasp, joints, source)
-    excess = []
+    excess, deviation = [], []
     for i, obj in enumerate(grasp.objects):
         where = f"objects[{i}]."
         geo = payload_geometry(obj, source, where)
         excess.append(geo.excess)
+        deviation.append(geo.deviation)
         body = spec.worldbody.add_body(name=PAYLOAD_PREFIX + obj["name"], pos=list(obj["position"]),
                                        quat=list(obj["quaternion"]))
         body.add_freejoint(name=f"{PAYLOAD_PREFIX}{obj['name']}:free")
@@ -187,4 +191,5 @@ def build_model(grasp: Grasp, params: HoldParams = HoldParams(), source=None) ->
     return SimModel(model=model, spec=spec, joints=joints, qadr=qadr,
                     dofadr=np.array([model.jnt_dofadr[i] for i in jid]), q0=q0, payload_names=names,
                     payload_bodies=bodies, payload_geoms=pgeoms, payload_qadr=pqadr, hand_geoms=hand,
-                    masses=[float(obj["mass"]) for obj in grasp.objects], mesh_excess=excess)
+                    masses=[float(obj["mass"]) for obj in grasp.objects], mesh_excess=excess,
+                    mesh_deviation=deviation)

@@ -31,6 +31,9 @@ class HoldParams:
         armature: reflected rotor inertia added to every hand joint [kg·m²] (keeps the stiff
             servo stable at ``timestep``).
         joint_damping: passive damping of every hand joint [N·m·s/rad].
+        joint_frictionloss: dry friction of every hand joint [N·m], in place of the URDF's
+            ``<dynamics friction>`` (MuJoCo reads it as ``frictionloss``; the Allegro URDF's
+            5–12 N·m would hold a finger against any correction the 5 N·m/rad servo makes).
 
     Protocol
         max_penetration: reject a grasp whose initial hand–payload penetration exceeds this [m].
@@ -57,6 +60,7 @@ class HoldParams:
     kv: float = 0.0
     armature: float = 0.001
     joint_damping: float = 0.05
+    joint_frictionloss: float = 0.0
     max_penetration: float = 0.01
     squeeze_depth: float = 0.003
     contact_margin: float = 0.002

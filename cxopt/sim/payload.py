@@ -3,7 +3,8 @@
 Every shape of the grasp format maps to one or more MuJoCo geoms in the payload's body frame:
 sphere, box, cylinder, capsule and ellipsoid natively (same size conventions: radii, half
 extents and half lengths along local z), a polytope as the convex mesh of its vertices, a mesh as
-the convex pieces of :func:`cxopt.sim.convex.convex_pieces` (MuJoCo collides meshes as hulls).
+the convex pieces of :func:`cxopt.sim.convex.convex_pieces` (MuJoCo collides meshes as hulls),
+with the payload's mass shared by their hull volumes.
 """
 
 from __future__ import annotations
@@ -35,10 +36,12 @@ class GeomSpec:
 
 @dataclass
 class PayloadGeometry:
-    """The geoms of one payload and, for meshes, the decomposition's hull excess (0 if exact)."""
+    """The geoms of one payload and, for meshes, the decomposition's hull excess and deviation
+    [m] (:class:`~cxopt.sim.convex.Decomposition`; 0 if exact)."""
 
     geoms: list[GeomSpec]
     excess: float = 0.0
+    deviation: float = 0.0
 
 
 def _sizes(obj: dict, n: int, key: str, source) -> list[float]:
@@ -60,8 +63,10 @@ def _scale(obj: dict, key: str, source) -> np.ndarray:
 
 @lru_cache(maxsize=16)
 def _decompose(path: str, scale: tuple[float, float, float]) -> Decomposition:
+    from ..geometry.mesh import TriangleMesh
+
     V, F = load_mesh(path, np.array(scale))
-    return convex_pieces(V, F)
+    return convex_pieces(V, F, TriangleMesh(path, list(scale)).sd)
 
 
 def load_mesh(path: str | Path, scale: np.ndarray | float = 1.0, source=None, key: str = "mesh"
@@ -102,5 +107,5 @@ def payload_geometry(obj: dict, source=None, where: str = "") -> PayloadGeometry
         total = sum(dec.volumes) or 1.0
         geoms = [GeomSpec("MESH", vertices=v, mass=mass * max(vol, 1e-12 * total) / total)
                  for v, vol in zip(dec.pieces, dec.volumes)]
-        return PayloadGeometry(geoms, excess=dec.excess)
+        return PayloadGeometry(geoms, excess=dec.excess, deviation=dec.deviation)
     raise ResultFileError(source, f"{where}shape", f"unknown shape {shape!r}")
