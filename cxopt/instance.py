@@ -274,6 +274,8 @@ def _read_payload(t: Table, path: Path) -> Payload:
     for c in free:
         if c not in POSE_COMPONENTS:
             t.fail("free", f"unknown pose component {c!r} (allowed: {', '.join(POSE_COMPONENTS)})")
+    if len(set(free)) < len(free):
+        t.fail("free", "a pose component is listed twice")
     if kind == "sphere" and "rotation" in free:
         t.fail("free", "a sphere's orientation never matters: free only x, y, z")
     free_pos = tuple(c in free for c in "xyz")

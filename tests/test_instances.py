@@ -73,6 +73,8 @@ def test_base_is_valid(write_toml):
      "payloads[0].position_lower"),                                                    # lower > upper
     (lambda s: s + 'free = ["x"]\n', "payloads[0].position_lower"),                    # bounds missing
     (lambda s: s + 'free = ["rotation"]\n', "payloads[0].free"),                       # sphere rotation
+    (lambda s: s + 'free = ["x", "x"]\nposition_lower = [0, 0, 0]\nposition_upper = [0.1, 0, 0]\n',
+     "payloads[0].free"),                                                                # listed twice
     (lambda s: s + 'quaternion = [1.0, 1.0, 0.0, 0.0]\n', "payloads[0].quaternion"),   # not unit
     (lambda s: s + "[contact]\nfriction = 0\n", "contact.friction"),
     (lambda s: s + '[quality]\nmeasure = "q9"\n', "quality.measure"),
@@ -132,3 +134,12 @@ def test_ycb_instance_centres_the_mesh(tmp_path):
     trimesh.creation.box(extents=[0.04, 0.03, 0.02]).export(odd)
     assert load_instance(ycb_instance(odd, tmp_path / "out")).name == 'allegro_ycb_a "quoted" \\ name'
     assert main(["--dir", str(src), "--out", str(tmp_path / "x.md"), "nope"]) == 2
+
+
+def test_a_urdf_without_movable_joints_is_a_hand_error(write_toml, tmp_path):
+    (tmp_path / "rigid.urdf").write_text(
+        "<robot name='rigid'><link name='palm'/><link name='tip'/>"
+        "<joint name='fix' type='fixed'><parent link='palm'/><child link='tip'/></joint></robot>")
+    path = write_toml(BASE.replace('hand = "allegro"', 'hand = "rigid.urdf"'))
+    with pytest.raises(HandError, match="no movable joint"):
+        load_instance(path)

@@ -100,6 +100,8 @@ class HandModel:
                 raise HandError(self.urdf_path, f"joint {self.model.names[jid]}",
                                 "only revolute and prismatic joints are supported (give continuous joints limits)")
             self.joint_names.append(self.model.names[jid])
+        if not self.joint_names:
+            raise HandError(self.urdf_path, "joint", "no movable joint: a hand needs revolute or prismatic joints")
         self.lower = np.array(self.model.lowerPositionLimit, dtype=float)
         self.upper = np.array(self.model.upperPositionLimit, dtype=float)
         for i, name in enumerate(self.joint_names):
