@@ -1,4 +1,5 @@
-"""cxopt batch: resume after SIGKILL, identical grasps on every executor, failures recorded."""
+"""cxopt batch: resume after SIGKILL, failed tasks run again once per run, identical grasps on
+every executor, failures recorded."""
 
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ import pytest
 
 from cxopt.batch import faults, make_executor, pool, run_batch
 from cxopt.batch.prepare import prepare
-from cxopt.batch.sink import Sink, read_lines
+from cxopt.batch.sink import Sink, latest, read_lines
 from cxopt.batch.summary import summarise
 from cxopt.batch.tasks import Task, make_tasks
 from cxopt.batch.work import (failure_line, install_starts, instance_of, known_starts, starts_key, task_section,
@@ -147,6 +148,31 @@ def test_summary_counts_distinct_grasps():
     assert s["best_q"] == pytest.approx(0.3) and s["task_time"] == pytest.approx(3.0)   # the best copy stands
 
 
+def test_a_failed_task_runs_again_once_per_run(tmp_path, monkeypatch):
+    """Start 1 raises: each run runs it once more (not until it passes), appending; once the
+    cause is gone it is done and never run again. Every reader counts each task once, by its last
+    line; ``retry_failed=False`` leaves it alone."""
+    out = tmp_path / "r.jsonl"
+    run = partial(run_batch, [INSTANCE], 4, out, executor="serial", progress=False, fn=fake_task)
+    monkeypatch.setenv(faults.ENV, "raise@1")
+    r1 = run()
+    assert (r1.ran, r1.failed, r1.retried, r1.skipped) == (4, 1, 0, 0)
+    r2 = run()                                                 # the cause is still there: once, then stop
+    assert (r2.ran, r2.failed, r2.retried, r2.skipped) == (1, 1, 1, 3)
+    assert run(retry_failed=False).ran == 0
+    monkeypatch.delenv(faults.ENV)
+    before = out.read_bytes()
+    r3 = run()                                                 # fixed: the task is done now
+    assert (r3.ran, r3.failed, r3.retried, r3.skipped) == (1, 0, 1, 3)
+    assert out.read_bytes().startswith(before)                 # append-only
+    assert [k[-1] for k in keys_of(out)] == [0, 1, 2, 3, 1, 1]
+    assert [d["task"]["status"] for d in latest(read_lines(out))] == ["done"] * 4
+    for s in (r3.instances[0], summarise(read_lines(out))[0]):
+        assert (s["attempts"], s["failed_tasks"], s["verified"]) == (4, 0, 2)
+    r4 = run()
+    assert (r4.ran, r4.skipped) == (0, 4) and len(keys_of(out)) == 6
+
+
 # ------------------------------------------------------------------------------ real solves
 def test_serial_process_and_dask_give_identical_grasps(tmp_path, monkeypatch):
     """The same grasps whatever the executor, with the warm starts and NLP prepared by the main
@@ -201,6 +227,29 @@ def test_resume_after_sigkill_runs_every_task_once(tmp_path):
     assert sorted(keys) == sorted((INSTANCE, "optimal", 8, 0, i) for i in range(8))    # each exactly once
     assert keys[:len(first)] == first
     assert out.read_bytes().endswith(b"\n") and len(read_grasps(out)) == 8
+
+
+def test_a_formulation_fixed_in_place_reruns_the_failed_tasks(tmp_path):
+    """The audit's case: a bad Ipopt option fails every task; fixed in the same file (same key),
+    the next run solves them, and the summary counts each task once."""
+    from cxopt.nlp.formulation import resolve_formulation_path
+
+    good = resolve_formulation_path("optimal").read_text()
+    form, out, summary = tmp_path / "f.toml", tmp_path / "b.jsonl", tmp_path / "s.json"
+    form.write_text(good.replace("[ipopt]\n", "[ipopt]\nnot_an_ipopt_option = 3\n", 1))
+    argv = CLI + ["batch", INSTANCE, "--starts", "2", "--workers", "2", "--formulation", str(form), "--out", str(out),
+                  "--no-progress", "--summary", str(summary)]
+    first = subprocess.run(argv, capture_output=True, text=True, timeout=300)
+    assert first.returncode == 0, first.stderr
+    assert [d["task"]["status"] for d in read_lines(out)] == ["error"] * 2
+    assert "not_an_ipopt_option" in read_lines(out)[0]["task"]["message"]
+    form.write_text(good)
+    again = subprocess.run(argv, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stderr
+    assert "0 already in" in again.stdout and "2 run now (2 retried, 0 failed)" in again.stdout
+    s = json.loads(summary.read_text())["instances"][0]
+    assert (s["attempts"], s["failed_tasks"]) == (2, 0) and s["verified"] >= 1
+    assert len(read_lines(out)) == 4
 
 
 # ------------------------------------------------------------------------------ CLI errors

@@ -1,5 +1,9 @@
 """Batch solving: many (instance, start) tasks on serial, process or Dask executors, streamed
-to a resumable JSON Lines file, with a per-instance summary (``cxopt batch``)."""
+to a resumable JSON Lines file, with a per-instance summary (``cxopt batch``).
+
+The file is append-only: a rerun skips the tasks done and runs once more those that failed
+(error, timeout, crash); every reader counts a task once, by its last line
+(:func:`cxopt.batch.sink.latest`)."""
 
 from .executor import EXECUTORS, Failure, make_executor
 from .runner import BatchReport, run_batch

@@ -50,6 +50,8 @@ print(json.dumps({{"wall_time": time.perf_counter() - t, "grasps": len(r.grasps)
 
 def batch_run(instance: str, starts: int, seed: int, executor: str, workers: int, out: Path) -> dict:
     """``run_batch`` in a fresh process; its report plus the peak memory per worker [MiB]."""
+    from .sink import latest, read_lines
+
     d = _child(f"""
 import json, time
 t, t_unix = time.perf_counter(), time.time()
@@ -59,7 +61,7 @@ r = run_batch([{instance!r}], {starts}, {str(out)!r}, seed={seed}, executor={exe
 d = r.to_dict(); d["outer_wall_time"] = time.perf_counter() - t; d["started"] = t_unix
 print(json.dumps(d))
 """)
-    tasks = [json.loads(line)["task"] for line in out.read_text().splitlines()]
+    tasks = [line["task"] for line in latest(read_lines(out))]      # each task once, by its last line
     d["first_result"] = min((t["finished"] for t in tasks), default=d["started"]) - d["started"]
     rss: dict[str, float] = {}
     for t in tasks:

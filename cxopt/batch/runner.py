@@ -3,9 +3,13 @@
     report = run_batch(["paper_utah_mit_sphere"], starts=32, out="grasps.jsonl", executor="process")
     report.instances      # per-instance summaries (cxopt.batch.summary)
 
-Tasks already in ``out`` (same key) are skipped; each finished task is appended as one whole
-line, failures included, so a batch stopped at any moment finishes when run again. Before the
-workers take tasks, this process prepares the first instance's warm starts (and, for workers
+Tasks already done in ``out`` (same key) are skipped; each finished task is appended as one
+whole line, failures included, so a batch stopped at any moment finishes when run again. A task
+whose last line is a failure (error, timeout, crash: its cause may have been fixed since) is run
+again, once per run (``retry_failed=False``: skipped too); its new line follows the old one, and
+every reader takes a task's last line (:func:`cxopt.batch.sink.latest`), so each task counts
+once. A solved attempt that fails verification is done, never run again. Before the workers take
+tasks, this process prepares the first instance's warm starts (and, for workers
 forked from it, its compiled NLP): :mod:`cxopt.batch.prepare`.
 """
 
@@ -20,7 +24,7 @@ from ..errors import InputError
 from .executor import Failure, make_executor
 from .prepare import prepare
 from .progress import Progress
-from .sink import Sink, line_key
+from .sink import Sink, latest, line_key
 from .summary import is_verified, summarise
 from .tasks import make_tasks
 from .work import failure_line, install_starts, run_task
@@ -28,10 +32,11 @@ from .work import failure_line, install_starts, run_task
 
 @dataclass
 class BatchReport:
-    """One run of a batch: task counts, this run's ``wall_time`` [s] and rate, the largest worker
-    memory seen [MiB] (None when no task ran), one summary per instance (all lines of the batch
-    in ``out``, earlier runs included), and ``prepare_time`` [s], the part of ``wall_time`` this
-    process spent preparing the workers' warm starts and NLP."""
+    """One run of a batch: task counts (``skipped``: in ``out`` already and not run now;
+    ``retried``: those of ``ran`` that had failed before), this run's ``wall_time`` [s] and rate,
+    the largest worker memory seen [MiB] (None when no task ran), one summary per instance (the
+    last line of each task of the batch in ``out``, earlier runs included), and ``prepare_time``
+    [s], the part of ``wall_time`` this process spent preparing the workers' warm starts and NLP."""
 
     out: str
     executor: str
@@ -45,6 +50,7 @@ class BatchReport:
     worker_max_rss_mb: float | None
     instances: list[dict] = field(default_factory=list)
     prepare_time: float = 0.0
+    retried: int = 0
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -66,7 +72,8 @@ def load_sources(sources: list[str]) -> dict[str, object]:
 
 def run_batch(sources: list[str], starts: int, out: str | Path, *, formulation: str = "optimal", seed: int = 0,
               executor: str = "process", workers: int = 2, scheduler: str | None = None,
-              time_limit: float | None = 600.0, progress: bool = True, fn=run_task) -> BatchReport:
+              time_limit: float | None = 600.0, progress: bool = True, retry_failed: bool = True,
+              fn=run_task) -> BatchReport:
     """Run the batch; see the module doc. ``fn`` is the task function (tests swap it)."""
     from ..nlp.formulation import load_formulation
 
@@ -78,7 +85,8 @@ def run_batch(sources: list[str], starts: int, out: str | Path, *, formulation: 
     ran = failed = 0
     rss: list[float] = []
     with Sink(out) as sink:
-        todo = [t for t in tasks if t.key not in sink.done]
+        todo = [t for t in tasks if t.key not in sink.done and (retry_failed or t.key not in sink.failed)]
+        retried = sum(t.key in sink.failed for t in todo)
         bar = Progress(len(tasks), len(tasks) - len(todo), enabled=progress)
         ex = make_executor(executor, workers, time_limit, scheduler, fn)
         t_prep = time.perf_counter()
@@ -99,13 +107,8 @@ def run_batch(sources: list[str], starts: int, out: str | Path, *, formulation: 
             ok = True
         finally:
             bar.close(ok)
-        seen, mine = set(), []
-        for ln in sink.lines:
-            k = line_key(ln)
-            if k in keys and k not in seen:
-                seen.add(k)
-                mine.append(ln)
+        mine = [ln for ln in latest(sink.lines) if line_key(ln) in keys]
     wall = time.perf_counter() - t0
     return BatchReport(str(out), ex.name, getattr(ex, "workers", workers), len(tasks), len(tasks) - len(todo), ran,
                        failed, wall, ran / wall if wall > 0 else 0.0, max(rss) if rss else None, summarise(mine),
-                       prepare_time=t_prep)
+                       prepare_time=t_prep, retried=retried)

@@ -1,9 +1,11 @@
-"""The batch's JSON Lines file: resumable, one whole line per finished task.
+"""The batch's JSON Lines file: resumable, append-only, one whole line per finished task.
 
 Lines are appended by the batch's main process only, each with one ``write`` followed by
-``fsync`` (:func:`cxopt.grasp.append_jsonl`). On opening, the lines already there are read:
-their keys are done; a torn last line (the writer was killed mid-write) is cut off so the file
-stays valid. An exclusive lock (``flock``) keeps two batches from writing the same file; a forked
+``fsync`` (:func:`cxopt.grasp.append_jsonl`). On opening, the lines already there are read; a
+torn last line (the writer was killed mid-write) is cut off so the file stays valid. A task may
+have several lines (a failed task run again appends a new one): its *last* line is its record
+(:func:`latest`), and decides whether the task is ``done`` or ``failed`` (status ``error``,
+``timeout`` or ``crashed``, see :func:`is_failure`). An exclusive lock (``flock``) keeps two batches from writing the same file; a forked
 worker closes its copy of the lock's descriptor, so a worker outliving a killed batch never
 keeps the next run out.
 """
@@ -53,6 +55,24 @@ def line_key(line: dict) -> tuple | None:
         return None
 
 
+def is_failure(line: dict) -> bool:
+    """Whether a line records a task that did not finish (error, timeout, crash): a placeholder
+    without a grasp (:func:`cxopt.batch.work.failure_line`), not a solved attempt that failed."""
+    task = line.get("task")
+    return isinstance(task, dict) and task.get("status", "done") != "done"
+
+
+def latest(lines: list[dict]) -> list[dict]:
+    """The last line of each task key, in the order the keys first appear; lines without a key
+    are left out."""
+    last: dict[tuple, dict] = {}
+    for ln in lines:
+        k = line_key(ln)
+        if k is not None:
+            last[k] = ln                     # a dict keeps the key's first position
+    return list(last.values())
+
+
 _OPEN: "weakref.WeakSet[Sink]" = weakref.WeakSet()
 
 
@@ -67,14 +87,15 @@ os.register_at_fork(after_in_child=_drop_locks_in_child)
 
 
 class Sink:
-    """The output file of one batch: ``done`` keys, :meth:`write` a line; a context manager
-    holding the file's lock."""
+    """The output file of one batch: ``done`` and ``failed`` keys (by each task's last line),
+    :meth:`write` a line; a context manager holding the file's lock."""
 
     def __init__(self, path: str | Path):
         self.path = Path(path)
         self._lock = None
         self.lines: list[dict] = []
         self.done: set[tuple] = set()
+        self.failed: set[tuple] = set()
 
     def __enter__(self) -> "Sink":
         try:
@@ -89,13 +110,17 @@ class Sink:
             raise InputError(self.path, "--out", "another batch is writing this file") from None
         _OPEN.add(self)
         self.lines = read_lines(self.path, repair=True)
-        self.done = {k for k in map(line_key, self.lines) if k is not None}
+        for ln in latest(self.lines):
+            (self.failed if is_failure(ln) else self.done).add(line_key(ln))
         return self
 
     def write(self, line: dict) -> None:
         append_jsonl(self.path, line)
         self.lines.append(line)
-        self.done.add(line_key(line))
+        key = line_key(line)
+        self.done.discard(key)
+        self.failed.discard(key)
+        (self.failed if is_failure(line) else self.done).add(key)
 
     def __exit__(self, *exc) -> None:
         if self._lock is not None:

@@ -5,14 +5,17 @@ unless it is :func:`~cxopt.pipeline.same_grasp` as one kept before (the same pay
 the same joints or the same contacts; of two the better stays:
 :func:`~cxopt.pipeline.distinct.representatives`); *contact sets* — the number of different
 sets of (link, object) contacts among the verified attempts. Best and median Q are over the distinct grasps.
-``task_time`` is the sum of the tasks' wall times [worker·s]; ``grasps_per_second`` is
-distinct grasps per worker-second.
+``task_time`` is the sum of the tasks' wall times [worker·s];
+``grasps_per_second`` is distinct grasps per worker-second. Each task counts once, by its last
+line (:func:`cxopt.batch.sink.latest`: a failed task run again has two), so the time of a
+superseded failure is not in ``task_time``.
 """
 
 from __future__ import annotations
 
 from statistics import median
 
+from .sink import latest
 from .tasks import KEY_FIELDS
 
 
@@ -55,9 +58,10 @@ def instance_summary(lines: list[dict]) -> dict:
 
 
 def summarise(lines: list[dict]) -> list[dict]:
-    """One :func:`instance_summary` per (instance, formulation, starts, seed), in first-seen order."""
+    """One :func:`instance_summary` per (instance, formulation, starts, seed), in first-seen order,
+    of the last line of each task."""
     groups: dict[tuple, list[dict]] = {}
-    for ln in lines:
+    for ln in latest(lines):
         t = ln["task"]
         groups.setdefault(tuple(t[k] for k in KEY_FIELDS if k != "index"), []).append(ln)
     return [instance_summary(g) for g in groups.values()]

@@ -1,7 +1,9 @@
 """Batch tasks: one (instance, formulation, starts K, seed S, start index i) each.
 
-A task's :attr:`Task.key` identifies its line in the batch's JSON Lines file: a resumed batch
-skips every key already there. ``source`` is what loads the instance (a shipped name or a
+A task's :attr:`Task.key` identifies its lines in the batch's JSON Lines file: a resumed batch
+skips every key whose last line is done and runs again those whose last line is a failure
+(:mod:`cxopt.batch.runner`). The key holds the ``formulation`` argument as given (a shipped name
+or the path as typed), not the file's content: a formulation file fixed in place keeps its key. ``source`` is what loads the instance (a shipped name or a
 ``.toml`` path); ``instance`` is the instance's own name, used in the key.
 """
 

@@ -17,7 +17,8 @@ def register(sub):
         "batch", help="solve many starts of many instances in parallel, resumable, to JSON Lines",
         description="Split the work into (instance, start) tasks, run them on an executor and append "
                     "each finished attempt (verified or failed, with its reasons) as one line of FILE. "
-                    "Run again with the same arguments to finish a stopped batch: done tasks are skipped.")
+                    "Run again with the same arguments to finish a stopped batch: done tasks are skipped, "
+                    "tasks that failed (error, timeout, crash) are run once more.")
     p.add_argument("instances", nargs="+", metavar="INSTANCE", help="shipped instance names or .toml paths")
     p.add_argument("--starts", "-k", required=True, metavar="K", help="warm starts per instance")
     p.add_argument("--formulation", "-f", default="optimal", help="NLP formulation (default: optimal)")
@@ -31,6 +32,8 @@ def register(sub):
     p.add_argument("--time-limit", default="600", metavar="SECONDS",
                    help="per-task limit [s], including a worker's one-off NLP build (default: 600; 0: none)")
     p.add_argument("--out", "-o", required=True, metavar="FILE.jsonl", help="JSON Lines file, appended to")
+    p.add_argument("--no-retry-failed", action="store_true",
+                   help="skip tasks whose last line in FILE is an error, timeout or crash (default: run them again)")
     p.add_argument("--summary", metavar="FILE.json", help="also write the summary here")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
@@ -65,14 +68,16 @@ def parse(args) -> dict:
     return dict(sources=args.instances, starts=_number(args.starts, "starts", 1), out=out,
                 formulation=args.formulation, seed=_number(args.seed, "seed", 0), executor=args.executor,
                 workers=1 if args.executor == "serial" else workers, scheduler=args.scheduler,
-                time_limit=limit if 0 < limit < math.inf else None, progress=not args.no_progress)
+                time_limit=limit if 0 < limit < math.inf else None, progress=not args.no_progress,
+                retry_failed=not args.no_retry_failed)
 
 
 def format_report(r) -> str:
     from ..batch.summary import format_summary
 
     rss = f", worker peak memory {r.worker_max_rss_mb:.0f} MiB" if r.worker_max_rss_mb is not None else ""
-    return (f"{r.tasks} tasks: {r.skipped} already in {r.out}, {r.ran} run now ({r.failed} failed) on "
+    again = f"{r.retried} retried, " if r.retried else ""
+    return (f"{r.tasks} tasks: {r.skipped} already in {r.out}, {r.ran} run now ({again}{r.failed} failed) on "
             f"{r.executor} × {r.workers} in {r.wall_time:.1f} s ({r.tasks_per_second:.2f} tasks/s{rss})\n"
             + format_summary(r.instances))
 
