@@ -1,5 +1,5 @@
 """cxopt batch: resume after SIGKILL, failed tasks run again once per run, identical grasps on
-every executor, failures recorded."""
+every executor, failures recorded, Ctrl-C while preparing."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from cxopt.batch import faults, make_executor, pool, run_batch
-from cxopt.batch.prepare import prepare
+from cxopt.batch.prepare import Forked, prepare
 from cxopt.batch.sink import Sink, latest, read_lines
 from cxopt.batch.summary import summarise
 from cxopt.batch.tasks import Task, make_tasks
@@ -171,6 +171,60 @@ def test_a_failed_task_runs_again_once_per_run(tmp_path, monkeypatch):
         assert (s["attempts"], s["failed_tasks"], s["verified"]) == (4, 0, 2)
     r4 = run()
     assert (r4.ran, r4.skipped) == (0, 4) and len(keys_of(out)) == 6
+
+
+def _ready_then_sleep(ready) -> None:
+    ready.set()
+    time.sleep(60)
+
+
+def test_the_prepare_helper_leaves_ctrl_c_to_the_batch():
+    """Ctrl-C reaches the whole process group: the helper ignores it (no traceback of its own),
+    and closing the helper ends it."""
+    ready = mp.get_context("fork").Event()
+    helper = Forked(_ready_then_sleep, ready)
+    proc = helper._proc
+    try:
+        assert ready.wait(30)
+        os.kill(proc.pid, signal.SIGINT)
+        proc.join(0.5)
+        assert proc.is_alive()
+    finally:
+        helper.close()
+    assert not proc.is_alive() and proc.exitcode == -signal.SIGKILL
+
+
+SLOW_PREPARE = """
+import pathlib, sys, time
+from cxopt.batch import work
+from cxopt.cli import main
+
+def slow(task):
+    pathlib.Path(sys.argv[1]).touch()
+    time.sleep(60)
+
+work.warm_starts = slow
+sys.exit(main(["batch", "paper_utah_mit_sphere", "--starts", "2", "--out", sys.argv[2], "--no-progress"]))
+"""
+
+
+def test_ctrl_c_while_preparing_is_one_line_exit_130(tmp_path):
+    marker, out = tmp_path / "preparing", tmp_path / "b.jsonl"
+    proc = subprocess.Popen([sys.executable, "-c", SLOW_PREPARE, str(marker), str(out)], start_new_session=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not marker.exists() and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    assert marker.exists(), proc.communicate()
+    time.sleep(0.3)
+    os.killpg(proc.pid, signal.SIGINT)                       # Ctrl-C: the whole foreground group
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and stdout == ""
+    assert "Traceback" not in stderr and stderr.strip().splitlines()[-1] == "cxopt batch: interrupted", stderr
+    assert read_lines(out) == []
+    time.sleep(0.5)
+    with pytest.raises(ProcessLookupError):                  # the helper is gone too
+        os.killpg(proc.pid, 0)
 
 
 # ------------------------------------------------------------------------------ real solves

@@ -8,12 +8,15 @@ the same. When the workers are forked from this process (``serial``; ``process``
 while a forked helper computes the warm starts on another core: the workers inherit both and
 start solving at once. Later groups are prepared by each worker, as before, so the start-up
 stays bounded on a long list of instances. Best effort: on any error nothing is prepared and
-each task meets (and reports) the error itself.
+each task meets (and reports) the error itself. Ctrl-C is not an error: the helper ignores
+SIGINT (as the pool's workers do), this process stops it and the ``KeyboardInterrupt`` goes up
+to the command, which prints one line and exits with 130, as in the solve phase.
 """
 
 from __future__ import annotations
 
 import multiprocessing as mp
+import signal
 from typing import Callable
 
 from ..errors import CxoptError
@@ -27,6 +30,7 @@ class PrepareError(CxoptError):
 
 
 def _child(send, fn: Callable, args: tuple) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)   # Ctrl-C reaches the whole process group: the parent handles it
     try:
         out = ("ok", fn(*args))
     except Exception as exc:                     # reported to the parent, which falls back
@@ -35,7 +39,8 @@ def _child(send, fn: Callable, args: tuple) -> None:
 
 
 class Forked:
-    """``fn(*args)`` in a forked process; :meth:`result` waits for its (pickled) value."""
+    """``fn(*args)`` in a forked process that ignores SIGINT; :meth:`result` waits for its
+    (pickled) value, :meth:`close` ends the process (killed if still running)."""
 
     def __init__(self, fn: Callable, *args):
         ctx = mp.get_context("fork")

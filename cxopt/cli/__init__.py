@@ -1,7 +1,8 @@
 """The ``cxopt`` command: subcommands that only call the library.
 
 Each subcommand is a module here with ``register(subparsers)`` and ``run(args) -> int``.
-Bad input gives one line on stderr and exit code 2; other cxopt errors exit code 1.
+Bad input gives one line on stderr and exit code 2; other cxopt errors exit code 1; Ctrl-C one
+line and exit code 130.
 """
 
 from __future__ import annotations
@@ -29,17 +30,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    try:
+        parser = build_parser()             # imports the subcommands, some the whole solver stack
+    except KeyboardInterrupt:
+        print("cxopt: interrupted", file=sys.stderr)
+        return 130
     args = parser.parse_args(argv)
     if not getattr(args, "run", None):
         parser.print_help()
         return 0
-    from ..nlp import compile as nlp_compile
-
-    previous = nlp_compile.COMPILE_NOTICE     # a compilation is announced on stderr, for this command
-    nlp_compile.COMPILE_NOTICE = lambda line: print(line, file=sys.stderr, flush=True)
     try:
-        return int(args.run(args) or 0)
+        return _run(args)
     except InputError as exc:
         print(f"cxopt {args.command}: error: {exc}", file=sys.stderr)
         return exc.exit_code
@@ -49,6 +50,17 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"cxopt {args.command}: interrupted", file=sys.stderr)
         return 130
+
+
+def _run(args) -> int:
+    """The subcommand, with compilations announced on stderr (importing the NLP code is part of
+    the command: a Ctrl-C during it is an interrupt like any other)."""
+    from ..nlp import compile as nlp_compile
+
+    previous = nlp_compile.COMPILE_NOTICE
+    nlp_compile.COMPILE_NOTICE = lambda line: print(line, file=sys.stderr, flush=True)
+    try:
+        return int(args.run(args) or 0)
     finally:
         nlp_compile.COMPILE_NOTICE = previous
 
