@@ -5,7 +5,7 @@ unless it is :func:`~cxopt.pipeline.same_grasp` as one kept before (the same pay
 the same joints or the same contacts; of two the better stays:
 :func:`~cxopt.pipeline.distinct.representatives`); *contact sets* — the number of different
 sets of (link, object) contacts among the verified attempts. Best and median Q are over the distinct grasps.
-``task_time`` is the sum of the tasks' wall times [worker·s];
+``task_time`` is the sum of the tasks' wall times [worker·s] (the "total task time" column);
 ``grasps_per_second`` is distinct grasps per worker-second. Each task counts once, by its last
 line (:func:`cxopt.batch.sink.latest`: a failed task run again has two), so the time of a
 superseded failure is not in ``task_time``.
@@ -78,4 +78,4 @@ def format_summary(rows: list[dict]) -> str:
              r["distinct"], r["contact_sets"], q(r["best_q"]), q(r["median_q"]),
              f"{r['task_time']:.1f}", f"{r['grasps_per_second']:.3f}"] for r in rows]
     return format_table(["instance", "formulation", "seed", "attempts", "verified", "failed", "distinct",
-                         "contact sets", "best Q", "median Q", "task time [s]", "grasps/s"], body)
+                         "contact sets", "best Q", "median Q", "total task time [s]", "grasps/s"], body)
