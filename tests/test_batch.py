@@ -18,6 +18,7 @@ import pytest
 from cxopt.batch import faults, make_executor, pool, run_batch
 from cxopt.batch.prepare import Forked, prepare
 from cxopt.batch.sink import Sink, latest, read_lines
+from cxopt.batch.skip import SUPERSEDED, TASK_ERROR, skipped_lines
 from cxopt.batch.summary import summarise
 from cxopt.batch.tasks import Task, make_tasks
 from cxopt.batch.work import (failure_line, install_starts, instance_of, known_starts, starts_key, task_section,
@@ -171,6 +172,21 @@ def test_a_failed_task_runs_again_once_per_run(tmp_path, monkeypatch):
         assert (s["attempts"], s["failed_tasks"], s["verified"]) == (4, 0, 2)
     r4 = run()
     assert (r4.ran, r4.skipped) == (0, 4) and len(keys_of(out)) == 6
+    assert skipped_lines(out) == {1: SUPERSEDED, 4: SUPERSEDED}
+
+
+def test_skipped_lines_are_task_errors_and_superseded_lines(tmp_path):
+    inst = instance_of(INSTANCE)
+    t = make_tasks({INSTANCE: INSTANCE}, "optimal", 3, 0)
+    lines = [failure_line(inst, t[0], "done", "", 0.0, "w"), failure_line(inst, t[1], "crashed", "x", 0.0, "w"),
+             failure_line(inst, t[2], "timeout", "x", 0.0, "w"), failure_line(inst, t[2], "done", "", 0.0, "w")]
+    path = tmp_path / "b.jsonl"
+    path.write_text("".join(json.dumps(d) + "\n\n" for d in lines))     # blank lines do not count
+    assert len(read_grasps(path)) == 4
+    assert skipped_lines(path) == {1: TASK_ERROR, 2: SUPERSEDED}
+    plain = tmp_path / "g.jsonl"                                 # a grasp file without task sections
+    plain.write_text("".join(json.dumps({k: v for k, v in d.items() if k != "task"}) + "\n" for d in lines))
+    assert skipped_lines(plain) == {} and skipped_lines(tmp_path / "g.json") == {}
 
 
 def _ready_then_sleep(ready) -> None:

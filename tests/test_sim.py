@@ -270,6 +270,33 @@ def test_validate_cli(good, tmp_path, run_cli):
     assert (tmp_path / "s.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_validate_skips_task_errors_of_a_batch_file(good, tmp_path, run_cli):
+    """A batch file's placeholder lines (a task that errored; the older line of a task run again)
+    are never simulated, and are counted."""
+    from cxopt.batch.tasks import Task
+    from cxopt.batch.work import failure_line, instance_of, task_section
+
+    tasks = [Task("constructed", "constructed", "optimal", 3, 0, i) for i in range(3)]
+    inst = instance_of("paper_utah_mit_sphere")                 # any instance makes a placeholder
+
+    def solved(task):
+        return {**good.to_dict(), "task": task_section(task, "done", 1.0, "w")}
+
+    lines = [solved(tasks[0]), failure_line(inst, tasks[1], "error", "boom", 0.1, "w"),
+             failure_line(inst, tasks[2], "timeout", "slow", 9.0, "w"), solved(tasks[2])]
+    path = tmp_path / "batch.jsonl"
+    path.write_text("".join(json.dumps(d) + "\n" for d in lines))
+    code, out, err = run_cli("validate", path, "--json")
+    assert code == 0
+    (f,) = json.loads(out)["files"]
+    assert [r["index"] for r in f["records"]] == [0, 3] and {r["status"] for r in f["records"]} == {"held"}
+    assert f["skipped"] == {"task_errors": 1, "superseded": 1}
+    assert f["summary"]["total"]["grasps"] == 2 and "dropped" not in f["summary"]["total"]["statuses"]
+    assert "grasp 1 " not in err and "grasp 2 " not in err
+    code, out, _ = run_cli("validate", path, "--index", "1", "--quiet")
+    assert code == 0 and "(1 task error skipped)" in out.splitlines()[0]
+
+
 def test_hold_stats_of_a_validate_file(good, tmp_path, run_cli, capsys):
     """``python -m cxopt.sim.stats`` reads the validate file and the grasp files it names."""
     from cxopt.sim.stats import hold_stats, main as stats_main

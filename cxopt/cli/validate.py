@@ -1,4 +1,8 @@
-"""``cxopt validate RESULT...``: MuJoCo hold test of grasp files (the ``sim`` extra)."""
+"""``cxopt validate RESULT...``: MuJoCo hold test of grasp files (the ``sim`` extra).
+
+A batch file's lines without a grasp of their own (:func:`cxopt.batch.skip.skipped_lines`) are
+never simulated: they are counted per file (``skipped`` in the JSON, a note in the text).
+"""
 
 from __future__ import annotations
 
@@ -18,7 +22,9 @@ def register(sub):
         description="Hold test (DexGraspBench/BODex protocol) of every grasp in RESULT.json|.jsonl: hand root "
                     "fixed, joints position-controlled, squeeze, then an external force of 10·m N along ±x, ±y, "
                     "±z for 2 s each; a grasp passes if the payload moves < 5 cm and turns < 15° every time. "
-                    "Parameters: cxopt.sim.params.HoldParams (override with --set).")
+                    "Parameters: cxopt.sim.params.HoldParams (override with --set). Lines of a cxopt batch file "
+                    "that hold no grasp (a task that errored, timed out or crashed; the older line of a task "
+                    "run again) are skipped and counted.")
     p.add_argument("results", nargs="+", help="grasp files (.json or .jsonl)")
     p.add_argument("--index", type=int, action="append", help="only this grasp (0-based; repeatable)")
     p.add_argument("--verified-only", action="store_true", help="only grasps whose verification passed")
@@ -35,7 +41,15 @@ def _fmt(x: float, scale: float = 1.0, digits: int = 1) -> str:
     return "-" if x is None or not math.isfinite(x) else f"{x * scale:.{digits}f}"
 
 
+def _skipped_text(skipped: dict[str, int]) -> str:
+    """``2 task errors, 1 superseded record skipped`` (empty when nothing was)."""
+    words = {"task_errors": ("task error", "task errors"), "superseded": ("superseded record", "superseded records")}
+    parts = [f"{n} {words[k][n != 1]}" for k, n in skipped.items() if n]
+    return ", ".join(parts) + " skipped" if parts else ""
+
+
 def run(args) -> int:
+    from ..batch.skip import SUPERSEDED, TASK_ERROR, skipped_lines
     from ..sim.batch import params_with, summarize, validate_grasps
 
     params = params_with(args.overrides)
@@ -48,9 +62,13 @@ def run(args) -> int:
                 if not 0 <= i < len(grasps):
                     raise InputError(path, "--index", f"{i} out of range (the file has {len(grasps)} grasps)")
             indices = list(args.index)
+        skip = skipped_lines(path)             # a batch file's task-error placeholders: no grasp to test
+        skipped = {name: sum(skip.get(i) == why for i in indices)
+                   for name, why in (("task_errors", TASK_ERROR), ("superseded", SUPERSEDED))}
+        indices = [i for i in indices if i not in skip]
         if args.verified_only:
             indices = [i for i in indices if grasps[i].verified]
-        files.append((path, grasps, indices))
+        files.append((path, grasps, indices, skipped))
 
     def progress(rec):
         if not args.quiet:
@@ -58,9 +76,9 @@ def run(args) -> int:
                   file=sys.stderr, flush=True)
 
     docs = []
-    for path, grasps, indices in files:
+    for path, grasps, indices, skipped in files:
         records = validate_grasps(grasps, params, Path(path), indices, progress)
-        docs.append({"file": str(path), "records": records, "summary": summarize(records)})
+        docs.append({"file": str(path), "records": records, "summary": summarize(records), "skipped": skipped})
     doc = {"schema": "cxopt.validate/1", "params": params.to_dict(), "files": docs}
     text = json.dumps(doc, indent=1, allow_nan=False)
     if args.out:
@@ -77,7 +95,8 @@ def run(args) -> int:
         rows = [[r["index"], r["instance"], "yes" if r["verified"] else "no", r["status"],
                  _fmt(r["penetration"], 1e3), _fmt(r["worst_displacement"], 1e3), _fmt(r["worst_rotation_deg"]),
                  _fmt(r["wall_time"], 1, 2)] for r in d["records"]]
-        print(f"{d['file']}:")
+        note = _skipped_text(d["skipped"])
+        print(f"{d['file']}:" + (f" ({note})" if note else ""))
         print(format_table(["#", "instance", "verified", "status", "penetration mm", "max move mm",
                             "max turn °", "time s"], rows))
         inst = d["summary"]["instances"] | {"(all)": d["summary"]["total"]}
