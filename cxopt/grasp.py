@@ -217,7 +217,10 @@ def read_grasps(path: str | Path) -> list[Grasp]:
 
 
 def write_grasps(path: str | Path, grasps: list[Grasp]) -> Path:
-    """Write grasps atomically: ``.jsonl`` one per line, else a JSON list (one object if one grasp)."""
+    """Write grasps atomically: ``.jsonl`` one per line, else a JSON list (one object if one grasp).
+
+    The text goes to ``<path>.tmp`` first, then replaces ``path``; on failure (an ``OSError``
+    such as ``path`` being a folder) the temp file is removed and the error raised."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     base = path.resolve().parent
@@ -227,8 +230,13 @@ def write_grasps(path: str | Path, grasps: list[Grasp]) -> Path:
     else:
         text = json.dumps(dicts[0] if len(dicts) == 1 else dicts, indent=1) + "\n"
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if tmp.is_file():           # no half-written temp file left behind
+            tmp.unlink()
+        raise
     return path
 
 

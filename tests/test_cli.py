@@ -65,3 +65,88 @@ def test_solve_lists_contacts_by_payload_when_there_are_several():
         "ball_a: link_3.0_tip, link_15.0_tip; ball_b: link_7.0"
     one = SimpleNamespace(contacts=[c("link_3.0_tip", "ball"), c("link_15.0_tip", "ball")])
     assert _contact_links(one, load_instance("allegro_sphere")) == "link_3.0_tip, link_15.0_tip"
+
+
+# ------------------------------------------------------------------------------ output paths
+def _grasp_file(tmp_path):
+    from cxopt.configuration import Configuration
+    from cxopt.grasp import make_grasp, write_grasps
+    from cxopt.instance import load_instance
+
+    inst = load_instance("paper_utah_mit_sphere")
+    g = make_grasp(Configuration.nominal(inst), [], {"measure": "q1", "value": 0.0}, {"passed": False}, {})
+    return write_grasps(tmp_path / "g.jsonl", [g])
+
+
+def _bad_outputs(tmp_path):
+    """(path, what the one line says) of outputs no command can write; creates a file and a folder."""
+    (tmp_path / "a_file").write_text("x")
+    for suffix in (".json", ".jsonl", ".png"):
+        (tmp_path / f"a_folder{suffix}").mkdir()
+    return [("/proc/cxopt_test/{name}", "cannot write in /proc"),
+            (str(tmp_path / "a_file" / "{name}"), "is a file, not a folder"),
+            (str(tmp_path / "a_folder{suffix}"), "is a folder, not a file")]
+
+
+@pytest.mark.parametrize("command, flag, suffix", [
+    (["solve", "--starts", "1"], "--out", ".json"),
+    (["validate", "{grasps}"], "--out", ".json"),
+    (["validate", "{grasps}"], "--figure", ".png"),
+    (["show", "{grasps}"], "--out", ".png"),
+    (["grid", "paper_utah_mit_sphere", "--no-figures"], "--out", ".json"),
+    (["batch", "paper_utah_mit_sphere", "--starts", "1"], "--out", ".jsonl"),
+])
+def test_unwritable_output_is_one_line_exit_2_before_any_work(tmp_path, capsys, monkeypatch, command, flag, suffix):
+    """An output path in /proc, under a file, or that is a folder: one line naming the path and
+    the flag, exit 2, before any instance is loaded; nothing left behind (no ``.tmp`` file)."""
+    import cxopt.instance
+
+    grasps = _grasp_file(tmp_path)
+    monkeypatch.setattr(cxopt.instance, "load_instance", lambda *a, **k: pytest.fail("work started"))
+    for template, says in _bad_outputs(tmp_path):
+        path = template.format(name=f"x{suffix}", suffix=suffix)
+        argv = [a.format(grasps=grasps) for a in command] + [flag, path]
+        if command[0] == "batch" and flag != "--out":
+            argv += ["--out", str(tmp_path / "b.jsonl")]
+        before = sorted(p.name for p in tmp_path.iterdir())
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and path in err[0] and flag in err[0] and says in err[0], err
+        assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+@pytest.mark.parametrize("argv, flag, suffixes", [
+    (["solve", "--out", "x.txt"], "--out", ".json or .jsonl"),
+    (["grid", "paper_utah_mit_sphere", "--out", "x.txt"], "--out", ".json or .jsonl"),
+    (["validate", "{grasps}", "--out", "x.txt"], "--out", ".json"),
+    (["validate", "{grasps}", "--figure", "x.pdf"], "--figure", ".png"),
+    (["show", "{grasps}", "--out", "x.jpg"], "--out", ".png"),
+    (["batch", "paper_utah_mit_sphere", "--starts", "1", "--out", "x.json"], "--out", ".jsonl"),
+    (["batch", "paper_utah_mit_sphere", "--starts", "1", "--out", "x.jsonl", "--summary", "s.txt"],
+     "--summary", ".json"),
+])
+def test_output_suffix_is_checked_by_every_command(tmp_path, capsys, monkeypatch, argv, flag, suffixes):
+    monkeypatch.chdir(tmp_path)
+    grasps = _grasp_file(tmp_path)
+    assert main([a.format(grasps=grasps) for a in argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"{flag}: must end in {suffixes}" in err[0]
+
+
+def test_compare_output_folder_is_checked_before_any_work(tmp_path, capsys, monkeypatch):
+    import cxopt.instance
+
+    monkeypatch.setattr(cxopt.instance, "load_instance", lambda *a, **k: pytest.fail("work started"))
+    (tmp_path / "a_file").write_text("x")
+    for out, says in (("/proc/cxopt_test", "cannot write in /proc"), (tmp_path / "a_file", "is a file, not a folder")):
+        assert main(["compare", "paper_utah_mit_sphere", "--out", str(out)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and str(out) in err[0] and says in err[0]
+
+
+def test_output_checks_create_nothing(tmp_path):
+    from cxopt.cli.outputs import check_file, check_folder
+
+    assert check_file(tmp_path / "new" / "deeper" / "g.json", "--out", (".json",)) == tmp_path / "new/deeper/g.json"
+    assert check_folder(tmp_path / "figs", "--figures") == tmp_path / "figs"
+    assert list(tmp_path.iterdir()) == []

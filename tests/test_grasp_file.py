@@ -132,3 +132,11 @@ def test_the_file_says_how_it_was_checked(tmp_path):
     assert d["quality"]["torque_scale"] == [p.shape.radius for p in inst.payloads]
     assert d["verification"]["tolerances"]["penetration"] == inst.thresholds.penetration_tolerance
     assert read_grasps(tmp_path / "g.json")[0].frame == inst.hand.root
+
+
+def test_a_failed_write_leaves_no_temp_file(tmp_path):
+    """Writing over a folder fails (OSError) and removes its ``.tmp`` file; the folder stays."""
+    (tmp_path / "g.json").mkdir()
+    with pytest.raises(OSError):
+        write_grasps(tmp_path / "g.json", [_grasp("paper_utah_mit_sphere")])
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["g.json"] and (tmp_path / "g.json").is_dir()

@@ -5,9 +5,9 @@ from __future__ import annotations
 import json
 import math
 import os
-from pathlib import Path
 
 from ..errors import InputError
+from .outputs import check_file, write_text
 
 EXECUTOR_NAMES = ("serial", "process", "dask")
 
@@ -56,11 +56,9 @@ def parse(args) -> dict:
         raise InputError("--workers", "", "the serial executor has one worker")
     if args.scheduler and args.executor != "dask":
         raise InputError("--scheduler", "", "only with --executor dask")
-    out = Path(args.out)
-    if out.suffix != ".jsonl":
-        raise InputError(out, "--out", "must end in .jsonl")
-    if args.summary and Path(args.summary).suffix != ".json":
-        raise InputError(args.summary, "--summary", "must end in .json")
+    out = check_file(args.out, "--out", (".jsonl",))
+    if args.summary:
+        check_file(args.summary, "--summary", (".json",))
     limit = _number(args.time_limit, "time-limit", 0, float)
     return dict(sources=args.instances, starts=_number(args.starts, "starts", 1), out=out,
                 formulation=args.formulation, seed=_number(args.seed, "seed", 0), executor=args.executor,
@@ -84,9 +82,6 @@ def run(args) -> int:
     report = run_batch(**kwargs)
     d = report.to_dict()
     if args.summary:
-        try:
-            Path(args.summary).write_text(json.dumps(d, indent=1) + "\n")
-        except OSError as exc:
-            raise InputError(args.summary, "--summary", f"cannot write ({exc.strerror or exc})") from None
+        write_text(args.summary, json.dumps(d, indent=1) + "\n", "--summary")
     print(json.dumps(d, indent=1) if args.json else format_report(report))
     return 0

@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import shlex
-from pathlib import Path
 
-from ..errors import InputError
 from .batch import _number
+from .outputs import check_folder, write_text, writing
 
 
 def register(sub):
@@ -40,12 +39,10 @@ def run(args) -> int:
               seed=_number(args.seed, "seed", 0), top=_number(args.top, "top", 1),
               verify_max=_number(args.verify_max, "verify-max", 0), max_cells=_number(args.max_cells, "max-cells", 1),
               max_combos=_number(args.max_combos, "max-combos", 1))
+    out = check_folder(args.out, "--out")
     instances = [load_instance(s) for s in args.instances]
-    out = Path(args.out)
-    try:
+    with writing(out, "--out"):
         out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputError(out, "--out", f"cannot write ({exc.strerror or exc})") from None
     sections = []
     for inst in instances:
         grid, solver = compare(inst, **kw)
@@ -55,6 +52,6 @@ def run(args) -> int:
     command = shlex.join(["cxopt", "compare", *args.instances, "--resolution", args.resolution, "--starts",
                           str(kw["starts"]), "--formulation", args.formulation, "--seed", str(kw["seed"]),
                           "--top", str(kw["top"]), "--out", str(out)])
-    (out / "compare.md").write_text(f"# Grid vs solver\n\nRegenerate: `{command}`\n\n" + "\n".join(sections))
+    write_text(out / "compare.md", f"# Grid vs solver\n\nRegenerate: `{command}`\n\n" + "\n".join(sections), "--out")
     print(f"wrote {out / 'compare.md'}")
     return 0

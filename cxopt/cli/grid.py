@@ -7,6 +7,8 @@ import time
 from pathlib import Path
 
 from ..errors import InputError
+from .outputs import check_file, check_folder, writing
+from .solve import GRASP_SUFFIXES
 
 MODES = ("all", "paper")
 
@@ -95,22 +97,24 @@ def run(args) -> int:
     top = _int(args.top, "top", 0)
     max_cells = _int(args.max_cells, "max-cells", 1)
     max_combos = _int(args.max_combos, "max-combos", 1)
+    out = check_file(args.out, "--out", GRASP_SUFFIXES) if args.out else None   # before any work
+    figure_dir = check_folder(args.figures, "--figures") if args.figures and not args.no_figures else None
     inst = load_instance(args.instance)
     space = CXSpace(inst)
     counts = parse_resolution(args.resolution, space.dim, space.names)
-    out = Path(args.out) if args.out else Path(f"grid_{inst.name}.json")
-    if out.suffix not in (".json", ".jsonl"):
-        raise InputError(out, "--out", "must end in .json or .jsonl")
+    out = out or check_file(f"grid_{inst.name}.json", "--out", GRASP_SUFFIXES)
+    if not args.no_figures and figure_dir is None:
+        figure_dir = check_folder(out.with_name(out.stem + "_figures"), "--figures")
     t0 = time.perf_counter()
     result = run_grid(inst, counts, sets=args.sets, max_cells=max_cells, max_combos=max_combos)
     search_time = time.perf_counter() - t0
     grasps = grid_grasps(result, top or None, total_time=search_time)
-    try:
+    with writing(out, "--out"):
         write_grasps(out, grasps)
-        figures = [] if args.no_figures else write_figures(
-            result, Path(args.figures) if args.figures else out.with_name(out.stem + "_figures"))
-    except OSError as exc:
-        raise InputError(out, "--out", f"cannot write ({exc.strerror or exc})") from None
+    figures = []
+    if figure_dir is not None:
+        with writing(figure_dir, "--figures"):
+            figures = write_figures(result, figure_dir)
     d = summary(result, out, figures, time.perf_counter() - t0)
     print(json.dumps(d, indent=1) if args.json else format_summary(d))
     return 0

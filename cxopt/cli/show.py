@@ -6,6 +6,7 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..grasp import read_grasps
+from .outputs import check_file
 
 
 def register(sub):
@@ -30,6 +31,7 @@ def register(sub):
 
 
 def run(args) -> int:
+    check_file(args.out, "--out", (".png",), ignore_case=True)
     grasps = read_grasps(args.result)
     if not grasps:
         raise InputError(args.result, "", "no grasps in the file")
@@ -42,8 +44,6 @@ def run(args) -> int:
         if args.max < 1:
             raise InputError(args.result, "--max", "must be >= 1")
         indices = list(range(min(len(grasps), args.max)))
-    if not Path(args.out).suffix.lower() == ".png":
-        raise InputError(args.out, "--out", "must be a .png file")
     if args.slice:
         from ..viz.slices import slice_picture
 

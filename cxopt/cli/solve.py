@@ -8,9 +8,11 @@ import textwrap
 from ..grasp import write_grasps
 from ..instance import load_instance
 from ..pipeline import run as run_pipeline
+from .outputs import check_file, writing
 from .table import format_table
 
 DEFAULT_INSTANCE = "paper_utah_mit_sphere"
+GRASP_SUFFIXES = (".json", ".jsonl")       # what cxopt.grasp.write_grasps writes
 
 
 def register(sub):
@@ -51,11 +53,12 @@ def run(args) -> int:
 
     if args.starts < 1:
         raise InputError("--starts", "", f"must be >= 1, got {args.starts}")
+    out = check_file(args.out, "--out", GRASP_SUFFIXES) if args.out else None
     inst = load_instance(args.instance)
     report = run_pipeline(inst, args.formulation, args.starts, args.seed)
-    if args.out:
-        if report.grasps:
-            write_grasps(args.out, report.grasps)
+    if out and report.grasps:
+        with writing(out, "--out"):
+            write_grasps(out, report.grasps)
     if args.json:
         print(json.dumps({
             "instance": report.instance, "formulation": report.formulation, "seed": report.seed,

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..grasp import read_grasps
+from .outputs import check_file, write_text, writing
 from .table import format_table
 
 
@@ -39,6 +40,8 @@ def run(args) -> int:
     from ..sim.batch import params_with, summarize, validate_grasps
 
     params = params_with(args.overrides)
+    out = check_file(args.out, "--out", (".json",)) if args.out else None
+    figure = check_file(args.figure, "--figure", (".png",), ignore_case=True) if args.figure else None
     files = []
     for path in args.results:
         grasps = read_grasps(path)
@@ -63,13 +66,13 @@ def run(args) -> int:
         docs.append({"file": str(path), "records": records, "summary": summarize(records)})
     doc = {"schema": "cxopt.validate/1", "params": params.to_dict(), "files": docs}
     text = json.dumps(doc, indent=1, allow_nan=False)
-    if args.out:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(text + "\n")
-    if args.figure:
+    if out:
+        write_text(out, text + "\n", "--out")
+    if figure:
         from ..viz.success import success_figure
 
-        success_figure(doc, args.figure)
+        with writing(figure, "--figure"):
+            success_figure(doc, figure)
     if args.json:
         print(text)
         return 0
