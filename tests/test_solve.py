@@ -157,10 +157,34 @@ def test_cli_solve_json(capsys):
 
 
 @pytest.mark.parametrize("argv", [["solve", "no_such_instance"], ["solve", "--starts", "0"],
-                                  ["solve", "--formulation", "nope"]])
+                                  ["solve", "--formulation", "nope"], ["solve", "--seed", "-5"]])
 def test_cli_solve_bad_input(argv, capsys):
     assert main(argv) == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("starts, seed, key", [(0, 0, "starts"), (-1, 0, "starts"), (2.5, 0, "starts"),
+                                               (True, 0, "starts"), ("8", 0, "starts"), (2, -5, "seed"),
+                                               (2, 1.0, "seed")])
+def test_api_checks_starts_and_seed_before_any_work(starts, seed, key, monkeypatch):
+    """``cxopt.pipeline.run``/``cxopt.solve`` take a whole number of starts >= 1 and a seed >= 0
+    (an InputError naming the argument, as the CLI's --starts/--seed), and check them before
+    loading the instance."""
+    import sys
+
+    import cxopt
+    from cxopt.errors import InputError
+
+    monkeypatch.setattr(sys.modules["cxopt.pipeline.run"], "load_instance", lambda *a: pytest.fail("work started"))
+    for call in (run, cxopt.solve):
+        with pytest.raises(InputError) as err:
+            call("paper_utah_mit_sphere", "optimal", starts=starts, seed=seed)
+        assert err.value.path == key
+
+
+def test_cli_seed_error_names_the_flag(capsys):
+    assert main(["solve", "--seed", "-5"]) == 2
+    assert capsys.readouterr().err.strip() == "cxopt solve: error: --seed: must be >= 0, got -5"
 
 
 def test_cli_solve_attempt_table_keeps_reasons_apart():

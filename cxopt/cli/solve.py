@@ -8,6 +8,7 @@ import textwrap
 from ..grasp import write_grasps
 from ..instance import load_instance
 from ..pipeline import run as run_pipeline
+from ..pipeline.run import check_starts_seed
 from .outputs import check_file, writing
 from .table import format_table
 
@@ -49,10 +50,7 @@ def _reasons(report, width: int = 100) -> str:
 
 
 def run(args) -> int:
-    from ..errors import InputError
-
-    if args.starts < 1:
-        raise InputError("--starts", "", f"must be >= 1, got {args.starts}")
+    check_starts_seed(args.starts, args.seed, ("--starts", "--seed"))
     out = check_file(args.out, "--out", GRASP_SUFFIXES) if args.out else None
     inst = load_instance(args.instance)
     report = run_pipeline(inst, args.formulation, args.starts, args.seed)

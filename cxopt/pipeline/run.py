@@ -23,12 +23,14 @@ without it. :class:`Pipeline` solves one start at a time (what ``cxopt batch`` d
 
 from __future__ import annotations
 
+import numbers
 import time
 from dataclasses import dataclass, field
 from functools import cached_property
 
 from ..configuration import Configuration
 from ..cxspace import CXSpace
+from ..errors import InputError
 from ..grasp import Grasp, make_grasp
 from ..instance import Instance, load_instance
 from ..nlp.build import build_nlp
@@ -45,6 +47,18 @@ CONTACT_GAP = "active contact"   # the reason an active contact is off the exact
 # the refinement starts at the converged point: a small barrier keeps Ipopt from leaving it
 REFINE_OPTIONS = {"mu_init": 1e-5}
 REFINE_ROUNDS = 2        # exact-distance refinements per start at most
+
+
+def check_starts_seed(starts, seed, names: tuple[str, str] = ("starts", "seed")) -> tuple[int, int]:
+    """``(starts, seed)`` as ints if ``starts`` is a whole number ≥ 1 and ``seed`` one ≥ 0 (a
+    bool or a float is not); else :class:`~cxopt.errors.InputError` naming ``names`` (the CLI
+    passes its flags)."""
+    for value, name, lo in ((starts, names[0], 1), (seed, names[1], 0)):
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+            raise InputError(name, "", f"must be a whole number >= {lo}, got {value!r}")
+        if value < lo:
+            raise InputError(name, "", f"must be >= {lo}, got {value}")
+    return int(starts), int(seed)
 
 
 @dataclass
@@ -100,9 +114,9 @@ class Pipeline:
 
     def __init__(self, instance: Instance | str, formulation: str = "optimal", starts: int = 8, seed: int = 0,
                  *, warm_start: WarmStartSettings | None = None, jit: bool | None = None):
+        self.n_starts, self.seed = check_starts_seed(starts, seed)      # before any work
         self.instance = load_instance(instance) if isinstance(instance, str) else instance
         self.formulation_name = formulation
-        self.n_starts, self.seed = int(starts), int(seed)
         self.warm_start_settings, self.jit = warm_start, jit
         self.timings: dict[str, float] = {}
 
