@@ -150,3 +150,17 @@ def test_output_checks_create_nothing(tmp_path):
     assert check_file(tmp_path / "new" / "deeper" / "g.json", "--out", (".json",)) == tmp_path / "new/deeper/g.json"
     assert check_folder(tmp_path / "figs", "--figures") == tmp_path / "figs"
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("command", [["solve", "--starts", "1"], ["compare", "paper_utah_mit_sphere", "--out", "{out}"],
+                                     ["batch", "paper_utah_mit_sphere", "--starts", "1", "--out", "{out}.jsonl"]])
+def test_bad_ipopt_option_is_one_line_naming_file_and_key(tmp_path, capsys, command):
+    """An invalid [ipopt] option (here tol = -1) stops solve, compare and batch before any
+    work: one line naming the formulation file and ipopt.tol, exit 2, no output written."""
+    form = tmp_path / "f.toml"
+    form.write_text("[ipopt]\ntol = -1\n")
+    out = tmp_path / "out"
+    assert main([a.format(out=out) for a in command] + ["--formulation", str(form)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"{form}: ipopt.tol: -1 is not a valid setting" in err[0]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f.toml"]

@@ -83,3 +83,58 @@ def test_mesh_options_go_over_the_others(tmp_path):
     path.write_text("[ipopt_mesh]\nprint_level = 5\n")
     with pytest.raises(FormulationError, match="ipopt_mesh.print_level"):
         load_formulation(path)
+
+
+@pytest.mark.parametrize("text, key, says", [
+    ("[ipopt]\nnot_an_ipopt_option = 3\n", "ipopt.not_an_ipopt_option", "not an Ipopt option"),
+    ("[ipopt]\ntol = -1\n", "ipopt.tol", "0 < tol <= +inf"),
+    ('[ipopt]\nmax_iter = "many"\n', "ipopt.max_iter", "must be a whole number, got 'many'"),
+    ("[ipopt]\nmax_iter = 2.5\n", "ipopt.max_iter", "must be a whole number, got 2.5"),
+    ('[ipopt]\ntol = "1e-8"\n', "ipopt.tol", "must be a number"),
+    ('[ipopt_retry]\nmu_strategy = "nonsense"\n', "ipopt_retry.mu_strategy", "one of monotone, adaptive"),
+    ("[ipopt_mesh]\nmu_strategy = 3\n", "ipopt_mesh.mu_strategy", "must be a string"),
+    ("[ipopt_retry_mesh]\nmax_iter = -1\n", "ipopt_retry_mesh.max_iter", "0 <= max_iter <= +inf"),
+])
+def test_ipopt_options_are_checked_by_ipopt_at_load(tmp_path, capsys, text, key, says):
+    """Every option of the four Ipopt tables is tried on Ipopt when the file is read: unknown,
+    wrongly typed or out-of-range options name the file and the key, and Ipopt's own complaint
+    does not reach stdout."""
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(FormulationError) as err:
+        load_formulation(path)
+    assert err.value.key == key and says in err.value.problem and str(path) in str(err.value)
+    assert capsys.readouterr().out == ""
+
+
+def test_every_shipped_ipopt_option_passes_the_check():
+    from cxopt.nlp.compile import IPOPT_DEFAULTS
+    from cxopt.nlp.ipopt_check import option_problem
+    from cxopt.nlp.result import PHASE1_OPTIONS
+    from cxopt.pipeline.run import REFINE_OPTIONS
+
+    for name in formulation_names():
+        form = load_formulation(name)
+        for table in (form.ipopt, form.ipopt_retry, form.ipopt_mesh, form.ipopt_retry_mesh):
+            assert all(option_problem(k, v) is None for k, v in table.items())
+    for opts in (IPOPT_DEFAULTS, REFINE_OPTIONS, PHASE1_OPTIONS):
+        assert all(option_problem(k, v) is None for k, v in opts.items())
+
+
+def test_a_bad_option_given_in_code_is_a_formulation_error_where_the_solver_is_made():
+    """Options that did not come through a file (a Formulation built in code, options of one
+    solve) still fail as a FormulationError naming the key, where the Ipopt solver is created."""
+    from cxopt.cxspace import CXSpace
+    from cxopt.instance import load_instance
+    from cxopt.nlp import build_nlp
+
+    inst = load_instance("paper_utah_mit_sphere")
+    nlp = build_nlp(inst, "optimal", contacts=["thumb_distal", "index_distal"], jit=False)
+    space = CXSpace(inst)
+    with pytest.raises(FormulationError) as err:
+        nlp.solve(space.point(space.nominal()), {"tol": -1.0})
+    assert err.value.key == "options.tol" and "0 < tol" in err.value.problem
+    form = dataclasses.replace(load_formulation("optimal"), ipopt={"mu_strategy": "nonsense"})
+    with pytest.raises(FormulationError) as err:
+        build_nlp(inst, form, jit=False, cache=False)
+    assert err.value.key == "ipopt.mu_strategy" and str(form.path) in str(err.value)

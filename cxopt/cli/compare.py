@@ -33,6 +33,7 @@ def run(args) -> int:
     from ..compare import compare, write_comparison
     from ..compare.report import metric_rows
     from ..instance import load_instance
+    from ..nlp.formulation import load_formulation
     from .table import format_table
 
     kw = dict(resolution=args.resolution, starts=_number(args.starts, "starts", 1), formulation=args.formulation,
@@ -40,6 +41,7 @@ def run(args) -> int:
               verify_max=_number(args.verify_max, "verify-max", 0), max_cells=_number(args.max_cells, "max-cells", 1),
               max_combos=_number(args.max_combos, "max-combos", 1))
     out = check_folder(args.out, "--out")
+    load_formulation(args.formulation)          # a bad formulation fails before the folder is made
     instances = [load_instance(s) for s in args.instances]
     with writing(out, "--out"):
         out.mkdir(parents=True, exist_ok=True)

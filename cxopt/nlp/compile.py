@@ -27,6 +27,7 @@ import numpy as np
 
 from .. import paths
 from . import csplit
+from .ipopt_check import raise_for_options
 
 IPOPT_DEFAULTS = {"print_level": 0, "sb": "yes", "tol": 1e-8, "max_iter": 150,
                   "mu_strategy": "adaptive"}
@@ -110,7 +111,11 @@ def make_solver(problem, jit: bool) -> CompiledNLP:
                 del oracles["grad_f"]
     if taps:
         nlp, oracles = _with_taps(nlp, oracles, problem.p, taps)
-    solver = ca.nlpsol("cxopt_nlp", "ipopt", nlp, {**_solver_options(opts), **oracles})
+    try:
+        solver = ca.nlpsol("cxopt_nlp", "ipopt", nlp, {**_solver_options(opts), **oracles})
+    except RuntimeError:
+        raise_for_options(opts, problem.formulation)     # a bad option: which one, in which file
+        raise
     compile_time = time.perf_counter() - t0
     sym = problem.sym
     cons = [sym.link_contact(lk, j) for lk, j in problem.candidates]

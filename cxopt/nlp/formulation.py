@@ -206,7 +206,10 @@ RETRY_DEFAULT = {"mu_strategy": "monotone", "mu_init": 0.01, "max_iter": 150}
 
 
 def _ipopt(t: Table) -> dict:
-    """Ipopt options, passed through (print options are forced by the solver)."""
+    """Ipopt options, each checked by Ipopt (:mod:`cxopt.nlp.ipopt_check`: known, of its type,
+    in its range), then passed through (print options are forced by the solver)."""
+    from .ipopt_check import check_options
+
     out = {}
     for k, v in t.data.items():
         if k in _IPOPT_FORCED:
@@ -216,4 +219,5 @@ def _ipopt(t: Table) -> dict:
         if k == "hessian_approximation" and v not in HESSIANS:
             t.fail(k, f"must be one of {', '.join(HESSIANS)}, got {v!r}")
         out[k] = v
+    check_options(out, t.fail)
     return out

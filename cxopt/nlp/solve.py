@@ -18,6 +18,7 @@ import numpy as np
 
 from ..errors import InputError
 from .contacts import contact_set
+from .ipopt_check import raise_for_options
 from .result import CONSTANT_INFEASIBLE, NO_CONTACTS, PHASE1_OPTIONS, ContactResult, NLPResult
 from .surrogate import certified_q1, sigma_value
 
@@ -421,8 +422,12 @@ class NLP:
         oracles = {opt: S.get_function(name) for opt, name in
                    (("grad_f", "nlp_grad_f"), ("jac_g", "nlp_jac_g"), ("hess_lag", "nlp_hess_l"))}
         oracles.update(self.compiled.oracles)
-        return ca.nlpsol("cxopt_nlp", "ipopt", self.compiled.nlp, {
-            "ipopt": opts, "print_time": False, "error_on_fail": False, "calc_lam_p": False, **oracles})
+        try:
+            return ca.nlpsol("cxopt_nlp", "ipopt", self.compiled.nlp, {
+                "ipopt": opts, "print_time": False, "error_on_fail": False, "calc_lam_p": False, **oracles})
+        except RuntimeError:
+            raise_for_options(opts, self.formulation)    # a bad option: which one, in which file
+            raise
 
     def _run(self, solver, x, z0, ref, st: _Setting, t0, phases) -> NLPResult:
         t_run = time.perf_counter()

@@ -34,6 +34,7 @@ from ..errors import InputError
 from ..grasp import Grasp, make_grasp
 from ..instance import Instance, load_instance
 from ..nlp.build import build_nlp
+from ..nlp.formulation import load_formulation
 from ..sets import as_contacts, hand_parts
 from ..sets.parts import PALM
 from ..sets.verify import Verifier
@@ -115,6 +116,7 @@ class Pipeline:
     def __init__(self, instance: Instance | str, formulation: str = "optimal", starts: int = 8, seed: int = 0,
                  *, warm_start: WarmStartSettings | None = None, jit: bool | None = None):
         self.n_starts, self.seed = check_starts_seed(starts, seed)      # before any work
+        load_formulation(formulation)                                    # a bad file fails here too
         self.instance = load_instance(instance) if isinstance(instance, str) else instance
         self.formulation_name = formulation
         self.warm_start_settings, self.jit = warm_start, jit

@@ -1,0 +1,97 @@
+"""Ipopt options checked by Ipopt itself, one at a time, on a one-variable problem.
+
+CasADi passes options through to Ipopt, which rejects a bad one only when the solver object is
+created, with a ``RuntimeError`` that does not say which option ("Invalid options were
+detected by Ipopt") and prints the reason on stdout. :func:`option_problem` creates a solver of
+``min x²`` with the one option (about a millisecond; remembered per value) and turns Ipopt's
+complaint into a few words: an unknown option, a value of the wrong type, or a value outside
+the option's range or list (Ipopt's own range, e.g. ``0 < tol <= +inf``). A float with a
+fraction for an integer option (which CasADi would truncate) is a wrong type too.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import re
+
+_PROBLEMS: dict[tuple[str, str, str], str | None] = {}
+_TYPES = {"is_int()": "a whole number", "is_double()": "a number", "is_string()": "a string"}
+
+
+def _create(key: str, value) -> tuple[str, str]:
+    """(CasADi's error text, Ipopt's stdout) of creating a solver with ``key = value`` ("" if fine)."""
+    import casadi as ca
+
+    x = ca.SX.sym("x")
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):        # Ipopt prints its reason through CasADi's stdout
+        try:
+            ca.nlpsol("cxopt_option_check", "ipopt", {"x": x, "f": x * x},
+                      {"ipopt": {key: value, "print_level": 0, "sb": "yes"}, "print_time": False})
+            return "", out.getvalue()
+        except RuntimeError as exc:
+            return str(exc), out.getvalue()
+
+
+def _invalid_setting(key: str, value, printed: str) -> str:
+    """Ipopt's documentation of ``key`` (printed after its complaint) as a valid range or list."""
+    lines = printed.splitlines()
+    if "Valid Settings:" in lines:
+        start = lines.index("Valid Settings:") + 1
+        names = [ln.split()[0] for ln in lines[start:] if ln.startswith("\t") and ln.split()]
+        if names:
+            return f"{value!r} is not a valid setting (one of {', '.join(names)})"
+    for ln in lines:
+        m = re.fullmatch(r"\s*(\S+ <=? )\(.*\)( <=? \S+)\s*", ln)
+        if m:
+            return f"{value!r} is not a valid setting (Ipopt needs {m.group(1)}{key}{m.group(2)})"
+    return f"{value!r} is not a valid setting"
+
+
+def option_problem(key: str, value) -> str | None:
+    """What Ipopt finds wrong with the option ``key = value``, in a few words; None if nothing."""
+    memo = (key, type(value).__name__, repr(value))
+    if memo in _PROBLEMS:
+        return _PROBLEMS[memo]
+    error, printed = _create(key, value)
+    problem = None
+    if "No such IPOPT option" in error:
+        problem = "not an Ipopt option"
+    elif "type mismatch" in error:
+        kind = next((v for k, v in _TYPES.items() if k in error), "another type")
+        problem = f"must be {kind}, got {value!r}"
+    elif "is not a valid setting" in printed:
+        problem = _invalid_setting(key, value, printed)
+    elif error:
+        problem = f"Ipopt rejects {value!r} ({error.strip().splitlines()[-1]})"
+    elif isinstance(value, float) and not value.is_integer() and "is_int()" in _create(key, "")[0]:
+        problem = f"must be a whole number, got {value!r}"
+    _PROBLEMS[memo] = problem
+    return problem
+
+
+def check_options(options: dict, fail) -> None:
+    """Check every option of ``options``; ``fail(key, problem)`` raises for the first bad one."""
+    for key, value in options.items():
+        problem = option_problem(key, value)
+        if problem is not None:
+            fail(key, problem)
+
+
+_TABLES = ("ipopt_retry_mesh", "ipopt_retry", "ipopt_mesh", "ipopt")   # the last one given wins
+
+
+def raise_for_options(options: dict, formulation) -> None:
+    """After Ipopt refused ``options`` (creating a solver raised): a
+    :class:`~cxopt.errors.FormulationError` naming ``formulation``'s file and the table and key
+    of the first bad option (``options.KEY`` for one the caller gave in code); returns when
+    every option is fine (the error was something else)."""
+    from ..errors import FormulationError
+
+    for key, value in options.items():
+        problem = option_problem(key, value)
+        if problem is not None:
+            table = next((t for t in _TABLES if getattr(formulation, t, {}).get(key) == value), "options")
+            where = getattr(formulation, "path", None) or getattr(formulation, "name", None)
+            raise FormulationError(where, f"{table}.{key}", problem)
