@@ -197,7 +197,12 @@ def read_grasps(path: str | Path) -> list[Grasp]:
     path = Path(path)
     if not path.is_file():
         raise ResultFileError(path, "", "file not found")
-    text = path.read_text()
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ResultFileError(path, "", f"not a text file (byte {exc.start} is not UTF-8)") from None
+    except OSError as exc:
+        raise ResultFileError(path, "", f"cannot read ({exc.strerror or exc})") from None
     if path.suffix == ".jsonl":
         out = []
         for n, line in enumerate(text.splitlines(), 1):

@@ -164,3 +164,15 @@ def test_bad_ipopt_option_is_one_line_naming_file_and_key(tmp_path, capsys, comm
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and f"{form}: ipopt.tol: -1 is not a valid setting" in err[0]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f.toml"]
+
+
+def test_every_reader_of_a_binary_grasp_file_says_so_in_one_line(tmp_path, capsys):
+    from cxopt.sim.trace import main as trace_main
+
+    bad = tmp_path / "bin.json"
+    bad.write_bytes(bytes(range(256)) * 4)
+    for run in (lambda: main(["validate", str(bad)]), lambda: main(["show", str(bad), "--out", str(tmp_path / "s.png")]),
+                lambda: trace_main([str(bad)])):
+        assert run() == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and f"{bad}: not a text file" in err[0]

@@ -140,3 +140,12 @@ def test_a_failed_write_leaves_no_temp_file(tmp_path):
     with pytest.raises(OSError):
         write_grasps(tmp_path / "g.json", [_grasp("paper_utah_mit_sphere")])
     assert sorted(p.name for p in tmp_path.iterdir()) == ["g.json"] and (tmp_path / "g.json").is_dir()
+
+
+@pytest.mark.parametrize("name", ["bin.json", "bin.jsonl"])
+def test_a_binary_file_is_a_result_file_error(tmp_path, name):
+    p = tmp_path / name
+    p.write_bytes(b'{"schema": "\xa6\xff\x00"}')
+    with pytest.raises(ResultFileError) as err:
+        read_grasps(p)
+    assert err.value.key == "" and "not a text file" in err.value.problem and "byte 12 " in err.value.problem
