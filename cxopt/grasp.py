@@ -19,6 +19,9 @@ import pinocchio as pin
 from .errors import ResultFileError
 
 SCHEMA = "cxopt.grasp/1"
+# a quaternion read is normalised if its norm is within this of 1 (values rounded to 3-4
+# decimals by hand or another tool), else rejected: a zero or garbled quaternion is no rotation
+QUATERNION_NORM_TOL = 1e-3
 SHAPES = ("sphere", "box", "cylinder", "capsule", "ellipsoid", "polytope", "mesh")
 OBSTACLE_SHAPES = (*SHAPES, "plane")
 
@@ -149,12 +152,17 @@ def _parse(d: Any, source: Path, where: str) -> Grasp:
                for i, obj in enumerate(_need(d, "objects", list, source, where))]
     obstacles = [_solid(obj, source, f"{where}obstacles[{i}].", OBSTACLE_SHAPES)
                  for i, obj in enumerate(_need(d, "obstacles", list, source, where) if "obstacles" in d else [])]
+    names = [obj["name"] for obj in objects]
     contacts = []
     for i, c in enumerate(_need(d, "contacts", list, source, where)):
         w = f"{where}contacts[{i}]."
         if not isinstance(c, dict):
             raise ResultFileError(source, w.rstrip("."), "must be an object")
-        contacts.append(Contact(link=_need(c, "link", str, source, w), object=_need(c, "object", str, source, w),
+        payload = _need(c, "object", str, source, w)
+        if payload not in names:
+            raise ResultFileError(source, f"{w}object", f"{payload!r} is not an object of the grasp "
+                                                        f"({', '.join(map(repr, names)) or 'it has none'})")
+        contacts.append(Contact(link=_need(c, "link", str, source, w), object=payload,
                                 point=_vector(c, "point", 3, source, w), normal=_vector(c, "normal", 3, source, w),
                                 signed_distance=float(_need(c, "signed_distance", (int, float), source, w))))
     return Grasp(instance=_need(d, "instance", str, source, where), hand=_need(d, "hand", str, source, where),
@@ -165,6 +173,17 @@ def _parse(d: Any, source: Path, where: str) -> Grasp:
                  solver=_need(d, "solver", dict, source, where),
                  loads=d.get("loads", {}) if isinstance(d.get("loads", {}), dict) else {},
                  obstacles=obstacles, frame=_need(d, "frame", str, source, where) if "frame" in d else "")
+
+
+def _unit_quaternion(obj: dict, source: Path, w: str) -> list[float]:
+    """``obj["quaternion"]`` [w, x, y, z] of norm 1 (normalised when within
+    :data:`QUATERNION_NORM_TOL` of 1, as given when within 1e-12); ResultFileError otherwise."""
+    q = _vector(obj, "quaternion", 4, source, w)
+    norm = math.sqrt(sum(x * x for x in q))
+    if abs(norm - 1.0) > QUATERNION_NORM_TOL:
+        raise ResultFileError(source, f"{w}quaternion",
+                              f"norm {norm:.6g} is not 1 (a rotation's [w, x, y, z] has norm 1 ± {QUATERNION_NORM_TOL:g})")
+    return q if abs(norm - 1.0) <= 1e-12 else [x / norm for x in q]
 
 
 def _solid(obj: Any, source: Path, w: str, shapes: tuple[str, ...]) -> dict:
@@ -178,10 +197,10 @@ def _solid(obj: Any, source: Path, w: str, shapes: tuple[str, ...]) -> dict:
     _need(obj, "name", str, source, w)
     _need(obj, "size", list, source, w)
     _vector(obj, "position", 3, source, w)
-    _vector(obj, "quaternion", 4, source, w)
+    quaternion = _unit_quaternion(obj, source, w)
     if shapes is SHAPES:
         _need(obj, "mass", (int, float), source, w)
-    obj = dict(obj)
+    obj = dict(obj, quaternion=quaternion)
     if shape == "mesh":
         m = _need(obj, "mesh", str, source, w)
         obj["mesh"] = m if Path(m).is_absolute() else str((source.parent / m).resolve())

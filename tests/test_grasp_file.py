@@ -53,6 +53,10 @@ def test_single_grasp_is_one_object(tmp_path):
     (lambda d: d["obstacles"][0].update(normal=[1, 0]), "obstacles[0].normal"),
     (lambda d: d["obstacles"][0].update(shape="table"), "obstacles[0].shape"),
     (lambda d: d.update(obstacles={}), "obstacles"),
+    (lambda d: d["objects"][0].update(quaternion=[0, 0, 0, 0]), "objects[0].quaternion"),
+    (lambda d: d["objects"][0].update(quaternion=[2, 0, 0, 0]), "objects[0].quaternion"),
+    (lambda d: d["obstacles"][0].update(quaternion=[0.9, 0, 0, 0]), "obstacles[0].quaternion"),
+    (lambda d: d["contacts"][0].update(object="nosuch_obj"), "contacts[0].object"),
 ])
 def test_bad_grasp_file(tmp_path, mutate, key):
     d = _grasp("allegro_sphere_table").to_dict()
@@ -149,3 +153,19 @@ def test_a_binary_file_is_a_result_file_error(tmp_path, name):
     with pytest.raises(ResultFileError) as err:
         read_grasps(p)
     assert err.value.key == "" and "not a text file" in err.value.problem and "byte 12 " in err.value.problem
+
+
+def test_a_nearly_unit_quaternion_is_normalised(tmp_path):
+    """Within QUATERNION_NORM_TOL of norm 1 (numbers rounded by hand) a quaternion is read as
+    the unit quaternion of its direction; an exact one is read as written."""
+    from cxopt.grasp import QUATERNION_NORM_TOL
+
+    d = _grasp("allegro_sphere_table").to_dict()
+    exact = list(d["obstacles"][0]["quaternion"])
+    d["objects"][0]["quaternion"] = [0.7071, 0.0, 0.7071, 0.0]
+    p = tmp_path / "rounded.json"
+    p.write_text(json.dumps(d))
+    g = read_grasps(p)[0]
+    assert np.allclose(g.objects[0]["quaternion"], [2 ** -0.5, 0, 2 ** -0.5, 0], atol=1e-15)
+    assert g.obstacles[0]["quaternion"] == exact
+    assert abs(np.linalg.norm([0.7071, 0.7071]) - 1) < QUATERNION_NORM_TOL

@@ -187,6 +187,40 @@ def test_bad_grasp_inputs(good):
         build_model(g)
 
 
+@pytest.mark.parametrize("change, key, says", [
+    (lambda g: g.joints.update({"joint_1.0": 100.0}), "joints.joint_1.0", "100 rad is outside the URDF limits"),
+    (lambda g: g.joints.update({"joint_1.0": -0.196 - 1e-4}), "joints.joint_1.0", "outside the URDF limits"),
+    (lambda g: setattr(g, "frame", "nosuch_frame"), "frame", "is not the root link 'palm_link'"),
+])
+def test_a_grasp_the_urdf_rules_out_is_not_simulated(good, tmp_path, run_cli, change, key, says):
+    """A joint outside its URDF limits (by more than JOINT_LIMIT_TOL) or a frame that is not the
+    URDF's root link: the hold test refuses the grasp, and ``cxopt validate`` says so in one
+    line naming the grasp before simulating any grasp of the file."""
+    bad = copy.deepcopy(good)
+    change(bad)
+    with pytest.raises(ResultFileError) as err:
+        build_model(bad)
+    assert err.value.key == key and says in err.value.problem
+    path = write_grasps(tmp_path / "g.jsonl", [good, bad])
+    code, out, err = run_cli("validate", path)
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
+    assert err.startswith(f"cxopt validate: error: {path}: grasp 1: {key}: ") and says in err
+    assert "grasp 0" not in err                      # no progress line: nothing was simulated
+
+
+def test_joints_at_their_urdf_limits_pass(good, allegro):
+    """At a limit, or beyond it by less than JOINT_LIMIT_TOL (a solver's bound, a JSON round
+    trip), a joint is fine."""
+    from cxopt.grasp_hand import JOINT_LIMIT_TOL, check_grasp_hand
+
+    g = copy.deepcopy(good)
+    g.frame = allegro.root
+    for k, name in enumerate(allegro.joint_names):
+        g.joints[name] = float(allegro.lower[k] - 0.5 * JOINT_LIMIT_TOL if k % 2 else allegro.upper[k])
+    check_grasp_hand(g)
+    build_model(g)
+
+
 def test_convex_pieces_of_a_peanut(tmp_path):
     """The pieces cover the solid, their hulls reach at most ~0.2 mm outside its surface (checked
     on 20 000 fresh points a hull), where one hull alone reaches more than 3 mm out at the waist."""

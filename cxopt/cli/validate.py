@@ -9,6 +9,7 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..grasp import read_grasps
+from ..grasp_hand import check_grasp_hand
 from .outputs import check_file, write_text, writing
 from .table import format_table
 
@@ -53,6 +54,8 @@ def run(args) -> int:
             indices = list(args.index)
         if args.verified_only:
             indices = [i for i in indices if grasps[i].verified]
+        for i in indices:               # what needs the URDF, before the first simulation
+            check_grasp_hand(grasps[i], path, f"grasp {i}: " if len(grasps) > 1 else "")
         files.append((path, grasps, indices))
 
     def progress(rec):

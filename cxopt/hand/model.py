@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
-from functools import cached_property
+from dataclasses import dataclass, field
+from functools import cached_property, lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -36,20 +36,28 @@ class Finger:
 
 
 @dataclass(frozen=True)
-class _UrdfTree:
+class UrdfTree:
+    """The link tree of a URDF as written (no Pinocchio model): its ``root`` link, each link's
+    parent and joint, each joint's URDF type, and the ``limits`` (lower, upper) [rad or m] of
+    the revolute and prismatic joints that have a ``<limit>`` (URDF's defaults 0 for a missing
+    attribute)."""
+
     root: str
     parent: dict[str, str]           # child link -> parent link
     joint_of: dict[str, str]         # child link -> joint name
     joint_type: dict[str, str]       # joint name -> URDF type
+    limits: dict[str, tuple[float, float]] = field(default_factory=dict)
 
 
-def _read_tree(urdf: Path) -> _UrdfTree:
+def _read_tree(urdf: Path) -> UrdfTree:
     try:
         robot = ET.parse(urdf).getroot()
     except ET.ParseError as exc:
         raise HandError(urdf, "", f"not valid XML ({exc})") from None
+    except OSError as exc:
+        raise HandError(urdf, "", f"cannot read ({exc.strerror or exc})") from None
     links = [el.get("name") for el in robot.findall("link")]
-    parent, joint_of, jtype = {}, {}, {}
+    parent, joint_of, jtype, limits = {}, {}, {}, {}
     for el in robot.findall("joint"):
         p, c = el.find("parent"), el.find("child")
         if p is None or c is None:
@@ -57,10 +65,32 @@ def _read_tree(urdf: Path) -> _UrdfTree:
         parent[c.get("link")] = p.get("link")
         joint_of[c.get("link")] = el.get("name")
         jtype[el.get("name")] = el.get("type")
+        lim = el.find("limit")
+        if el.get("type") in ("revolute", "prismatic") and lim is not None:
+            try:
+                limits[el.get("name")] = (float(lim.get("lower", 0.0)), float(lim.get("upper", 0.0)))
+            except ValueError:
+                raise HandError(urdf, f"joint {el.get('name')}", "<limit> lower and upper must be numbers") from None
     roots = [lk for lk in links if lk not in parent]
     if len(roots) != 1:
         raise HandError(urdf, "link", f"expected one root link, found {roots}")
-    return _UrdfTree(roots[0], parent, joint_of, jtype)
+    return UrdfTree(roots[0], parent, joint_of, jtype, limits)
+
+
+@lru_cache(maxsize=32)
+def _tree_of(urdf: str, mtime: float) -> UrdfTree:
+    return _read_tree(Path(urdf))
+
+
+def read_urdf_tree(urdf: str | Path) -> UrdfTree:
+    """:class:`UrdfTree` of ``urdf`` (remembered while the file is unchanged); HandError if it
+    cannot be read."""
+    urdf = Path(urdf)
+    try:
+        mtime = urdf.stat().st_mtime
+    except OSError as exc:
+        raise HandError(urdf, "", f"cannot read ({exc.strerror or exc})") from None
+    return _tree_of(str(urdf), mtime)
 
 
 class HandModel:

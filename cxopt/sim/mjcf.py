@@ -85,12 +85,18 @@ def urdf_for_mujoco(urdf: Path, source=None) -> str:
 
 
 def _check_joints(grasp: Grasp, names: list[str], source) -> np.ndarray:
+    """The grasp's joint values in the order of ``names`` (MuJoCo's hand joints) [rad]; a
+    ResultFileError if one is missing or unknown, outside its URDF limits, or the grasp's frame
+    is not the URDF's root link (:func:`cxopt.grasp_hand.check_grasp_hand`)."""
+    from ..grasp_hand import check_grasp_hand
+
     missing = [j for j in names if j not in grasp.joints]
     if missing:
         raise ResultFileError(source, f"joints.{missing[0]}", "missing (every movable URDF joint is needed)")
     unknown = [j for j in grasp.joints if j not in names]
     if unknown:
         raise ResultFileError(source, f"joints.{unknown[0]}", f"not a movable joint of {grasp.hand_urdf}")
+    check_grasp_hand(grasp, source)
     return np.array([grasp.joints[j] for j in names], dtype=float)
 
 
