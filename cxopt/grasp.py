@@ -195,25 +195,38 @@ def _solid(obj: Any, source: Path, w: str, shapes: tuple[str, ...]) -> dict:
     if shape not in shapes:
         raise ResultFileError(source, f"{w}shape", f"unknown shape {shape!r}")
     _need(obj, "name", str, source, w)
-    _need(obj, "size", list, source, w)
+    if shape == "plane":          # a plane is its normal and offset; its size ([]) may be left out
+        if not any(_vector(obj, "normal", 3, source, w)):
+            raise ResultFileError(source, f"{w}normal", "must not be zero")
+        if not math.isfinite(_need(obj, "offset", (int, float), source, w)):
+            raise ResultFileError(source, f"{w}offset", "must be a finite number [m]")
+        if "size" in obj:
+            _need(obj, "size", list, source, w)
+    else:
+        _need(obj, "size", list, source, w)
     _vector(obj, "position", 3, source, w)
     quaternion = _unit_quaternion(obj, source, w)
     if shapes is SHAPES:
         _need(obj, "mass", (int, float), source, w)
     obj = dict(obj, quaternion=quaternion)
+    if shape == "plane":
+        obj.setdefault("size", [])
     if shape == "mesh":
         m = _need(obj, "mesh", str, source, w)
         obj["mesh"] = m if Path(m).is_absolute() else str((source.parent / m).resolve())
-    if shape == "plane":
-        _vector(obj, "normal", 3, source, w)
-        if not math.isfinite(_need(obj, "offset", (int, float), source, w)):
-            raise ResultFileError(source, f"{w}offset", "must be a finite number [m]")
     return obj
 
 
-def read_grasps(path: str | Path) -> list[Grasp]:
-    """Read a ``.json`` (one grasp or a list) or ``.jsonl`` file; :class:`ResultFileError` on bad input."""
-    path = Path(path)
+def read_grasps(path: str | Path, allow_empty: bool = True) -> list[Grasp]:
+    """Read a ``.json`` (one grasp or a list) or ``.jsonl`` file; :class:`ResultFileError` on bad
+    input, and on a file without a grasp (an empty list or ``.jsonl``) unless ``allow_empty``."""
+    grasps = _read(Path(path))
+    if not grasps and not allow_empty:
+        raise ResultFileError(path, "", "no grasps in the file")
+    return grasps
+
+
+def _read(path: Path) -> list[Grasp]:
     if not path.is_file():
         raise ResultFileError(path, "", "file not found")
     try:

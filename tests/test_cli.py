@@ -176,3 +176,20 @@ def test_every_reader_of_a_binary_grasp_file_says_so_in_one_line(tmp_path, capsy
         assert run() == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and f"{bad}: not a text file" in err[0]
+
+
+def test_validate_and_show_agree_on_a_file_without_grasps(tmp_path, capsys):
+    empty = tmp_path / "empty.jsonl"
+    empty.write_text("")
+    for argv in (["validate", str(empty)], ["show", str(empty), "--out", str(tmp_path / "s.png")]):
+        assert main(argv) == 2
+        out = capsys.readouterr()
+        assert out.out == "" and out.err.strip().splitlines() == [f"cxopt {argv[0]}: error: {empty}: no grasps in the file"]
+
+
+@pytest.mark.parametrize("x, scale, digits, text", [(-1e-7, 1e3, 1, "0.0"), (-0.0, 1, 2, "0.00"), (-4e-4, 1e3, 1, "-0.4"),
+                                                    (2e-5, 1e3, 1, "0.0"), (None, 1, 1, "-"), (float("nan"), 1, 1, "-")])
+def test_validate_never_prints_minus_zero(x, scale, digits, text):
+    from cxopt.cli.validate import _fmt
+
+    assert _fmt(x, scale, digits) == text

@@ -57,6 +57,9 @@ def test_single_grasp_is_one_object(tmp_path):
     (lambda d: d["objects"][0].update(quaternion=[2, 0, 0, 0]), "objects[0].quaternion"),
     (lambda d: d["obstacles"][0].update(quaternion=[0.9, 0, 0, 0]), "obstacles[0].quaternion"),
     (lambda d: d["contacts"][0].update(object="nosuch_obj"), "contacts[0].object"),
+    (lambda d: d["obstacles"][0].pop("normal"), "obstacles[0].normal"),
+    (lambda d: [d["obstacles"][0].pop(k) for k in ("normal", "offset", "size")], "obstacles[0].normal"),
+    (lambda d: d["obstacles"][0].update(normal=[0, 0, 0]), "obstacles[0].normal"),
 ])
 def test_bad_grasp_file(tmp_path, mutate, key):
     d = _grasp("allegro_sphere_table").to_dict()
@@ -169,3 +172,20 @@ def test_a_nearly_unit_quaternion_is_normalised(tmp_path):
     assert np.allclose(g.objects[0]["quaternion"], [2 ** -0.5, 0, 2 ** -0.5, 0], atol=1e-15)
     assert g.obstacles[0]["quaternion"] == exact
     assert abs(np.linalg.norm([0.7071, 0.7071]) - 1) < QUATERNION_NORM_TOL
+
+
+def test_a_plane_needs_no_size(tmp_path):
+    d = _grasp("allegro_sphere_table").to_dict()
+    del d["obstacles"][0]["size"]
+    p = tmp_path / "plane.json"
+    p.write_text(json.dumps(d))
+    assert read_grasps(p)[0].obstacles[0]["size"] == []
+
+
+@pytest.mark.parametrize("text, name", [("", "e.jsonl"), ("\n\n", "e.jsonl"), ("[]", "e.json")])
+def test_a_file_without_grasps_reads_empty_or_fails_when_grasps_are_needed(tmp_path, text, name):
+    p = tmp_path / name
+    p.write_text(text)
+    assert read_grasps(p) == []
+    with pytest.raises(ResultFileError, match="no grasps in the file"):
+        read_grasps(p, allow_empty=False)

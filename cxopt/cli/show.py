@@ -32,9 +32,7 @@ def register(sub):
 
 def run(args) -> int:
     check_file(args.out, "--out", (".png",), ignore_case=True)
-    grasps = read_grasps(args.result)
-    if not grasps:
-        raise InputError(args.result, "", "no grasps in the file")
+    grasps = read_grasps(args.result, allow_empty=False)
     if args.index:
         for i in args.index:
             if not 0 <= i < len(grasps):

@@ -34,7 +34,11 @@ def register(sub):
 
 
 def _fmt(x: float, scale: float = 1.0, digits: int = 1) -> str:
-    return "-" if x is None or not math.isfinite(x) else f"{x * scale:.{digits}f}"
+    """``x * scale`` to ``digits`` decimals ("-" if None or not finite; never "-0.0")."""
+    if x is None or not math.isfinite(x):
+        return "-"
+    text = f"{x * scale:.{digits}f}"
+    return text[1:] if text.startswith("-") and float(text) == 0 else text
 
 
 def run(args) -> int:
@@ -45,7 +49,7 @@ def run(args) -> int:
     figure = check_file(args.figure, "--figure", (".png",), ignore_case=True) if args.figure else None
     files = []
     for path in args.results:
-        grasps = read_grasps(path)
+        grasps = read_grasps(path, allow_empty=False)
         indices = list(range(len(grasps)))
         if args.index:
             for i in args.index:
