@@ -189,3 +189,15 @@ def test_a_file_without_grasps_reads_empty_or_fails_when_grasps_are_needed(tmp_p
     assert read_grasps(p) == []
     with pytest.raises(ResultFileError, match="no grasps in the file"):
         read_grasps(p, allow_empty=False)
+
+
+def test_readme_lists_every_field_a_file_has():
+    """The README's format table names every top-level field written (and a batch line's task)."""
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    section = text.split("## Grasp file format (`cxopt.grasp/1`)", 1)[1].split("\n## ", 1)[0]
+    listed = {name for row in section.splitlines() if row.startswith("| `")
+              for name in re.findall(r"`(\w+)`", row.split("|")[1])}
+    assert set(_grasp("allegro_sphere_table").to_dict()) | {"task"} <= listed

@@ -428,3 +428,11 @@ def test_close_sphere_pairs_are_kept_on_disk(tmp_path, monkeypatch):
     again._pair_cache().path.write_text("{not json")
     monkeypatch.setattr(pruning, "close_pairs", real)
     assert SymbolicPoint(inst, prune_samples=200).close_sphere_pairs(a, b) == first   # unreadable: recomputed
+
+
+def test_build_nlp_takes_an_instance_name_or_path_as_solve_does(paper, paper_nlp):
+    """``build_nlp`` loads an instance given by name or path (as ``cxopt.solve`` and
+    ``pipeline.run`` do) into the same programme as for the loaded instance."""
+    for given in ("paper_utah_mit_sphere", paper.path, str(paper.path)):
+        nlp = build_nlp(given, "optimal", contacts=CONTACTS, jit=False)
+        assert nlp.instance.name == paper.name and nlp.sizes == paper_nlp.sizes

@@ -398,3 +398,10 @@ def test_a_failed_palm_start_is_solved_once_more_without_the_palm(paper):
         pipe.starts[0] = replace(start, contacts=contacts)
         pipe.attempt(0, loads=False)
         assert len(calls) == 1
+
+
+def test_pipeline_takes_an_instance_path():
+    from cxopt.pipeline import Pipeline
+
+    inst = load_instance("paper_utah_mit_sphere")
+    assert Pipeline(inst.path, "optimal", starts=1).instance.name == inst.name

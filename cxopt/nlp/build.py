@@ -12,6 +12,7 @@ compiled solver; :func:`build_nlp` caches it. When the solver chooses the contac
 from __future__ import annotations
 
 import math
+import os
 from collections import OrderedDict
 from dataclasses import dataclass, field
 
@@ -276,7 +277,8 @@ def build_nlp(instance, formulation: "str | Formulation" = "optimal", contacts=N
     """The NLP of ``instance`` under ``formulation``, ready to solve, with default ``contacts``.
 
     Args:
-        instance: a loaded :class:`~cxopt.instance.Instance`.
+        instance: a loaded :class:`~cxopt.instance.Instance`, or a shipped instance name or
+            ``.toml`` path (loaded with :func:`~cxopt.instance.load_instance`).
         formulation: a shipped name (``"optimal"``, ``"adequate"``, ``"free_contacts"``), a
             ``.toml`` path or a :class:`~cxopt.nlp.formulation.Formulation`.
         contacts: the default active contact set for :meth:`NLP.solve` — (link, payload name)
@@ -291,11 +293,12 @@ def build_nlp(instance, formulation: "str | Formulation" = "optimal", contacts=N
         cache: reuse the compiled programme of an earlier call with the same instance object,
             formulation content and ``jit`` (the contact set never forces a rebuild).
     """
+    from ..instance import load_instance
     from .compile import jit_default
-    from .solve import NLP
+    from .solve import NLP, contact_set
 
-    from .solve import contact_set
-
+    if isinstance(instance, (str, os.PathLike)):
+        instance = load_instance(instance)
     form = load_formulation(formulation)
     use_jit = jit_default() if jit is None else bool(jit)
     K = None

@@ -24,6 +24,7 @@ without it. :class:`Pipeline` solves one start at a time (what ``cxopt batch`` d
 from __future__ import annotations
 
 import numbers
+import os
 import time
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -34,7 +35,7 @@ from ..errors import InputError
 from ..grasp import Grasp, make_grasp
 from ..instance import Instance, load_instance
 from ..nlp.build import build_nlp
-from ..nlp.formulation import load_formulation
+from ..nlp.formulation import Formulation, load_formulation
 from ..sets import as_contacts, hand_parts
 from ..sets.parts import PALM
 from ..sets.verify import Verifier
@@ -113,11 +114,12 @@ class Pipeline:
     The compiled NLP and the verifier are built once and reused for every start.
     """
 
-    def __init__(self, instance: Instance | str, formulation: str = "optimal", starts: int = 8, seed: int = 0,
+    def __init__(self, instance: Instance | str | os.PathLike, formulation: str | os.PathLike | Formulation = "optimal",
+                 starts: int = 8, seed: int = 0,
                  *, warm_start: WarmStartSettings | None = None, jit: bool | None = None):
         self.n_starts, self.seed = check_starts_seed(starts, seed)      # before any work
         load_formulation(formulation)                                    # a bad file fails here too
-        self.instance = load_instance(instance) if isinstance(instance, str) else instance
+        self.instance = load_instance(instance) if isinstance(instance, (str, os.PathLike)) else instance
         self.formulation_name = formulation
         self.warm_start_settings, self.jit = warm_start, jit
         self.timings: dict[str, float] = {}
@@ -288,9 +290,37 @@ class Pipeline:
         a.verify_time += time.perf_counter() - t0
 
 
-def run(instance: Instance | str, formulation: str = "optimal", starts: int = 8, seed: int = 0, *,
-        warm_start: WarmStartSettings | None = None, jit: bool | None = None) -> SolveReport:
-    """Solve ``instance`` from ``starts`` warm starts; see the module docstring."""
+def run(instance: Instance | str | os.PathLike, formulation: str | os.PathLike | Formulation = "optimal",
+        starts: int = 8, seed: int = 0, *, warm_start: WarmStartSettings | None = None,
+        jit: bool | None = None) -> SolveReport:
+    """Solve ``instance`` from up to ``starts`` warm starts and verify every solution (module doc).
+
+    Args:
+        instance: a loaded :class:`~cxopt.instance.Instance`, or a shipped instance name
+            (``"paper_utah_mit_sphere"``) or the path of an instance ``.toml``.
+        formulation: a shipped formulation name (``"optimal"``, ``"adequate"``,
+            ``"free_contacts"``), the path of a formulation ``.toml``, or a loaded
+            :class:`~cxopt.nlp.formulation.Formulation`.
+        starts: number of warm starts to solve from, a whole number ≥ 1 (fewer are solved when
+            the warm starter finds fewer distinct samples near contact; ``SolveReport.note``
+            says why when it finds none).
+        seed: seed of the warm starts' random samples, a whole number ≥ 0; the same seed gives
+            the same starts and grasps.
+        warm_start: settings of the warm starter (default :class:`WarmStartSettings`).
+        jit: compile the NLP's functions to C (None: the ``CXOPT_JIT`` environment variable,
+            default on).
+
+    Returns:
+        A :class:`SolveReport`: ``grasps`` (verified, distinct :class:`~cxopt.grasp.Grasp`
+        records, best quality first), ``attempts`` (one :class:`Attempt` per start, failed ones
+        with their reasons), ``timings`` [s] (``warm_start``, ``build``, ``solve``, ``verify``,
+        ``total``) and ``note``.
+
+    Raises:
+        InputError: ``starts`` or ``seed`` is not a whole number in range;
+            :class:`~cxopt.errors.InstanceError` / :class:`~cxopt.errors.FormulationError`: a bad
+            instance or formulation file (both checked before any work).
+    """
     t_all = time.perf_counter()
     pipe = Pipeline(instance, formulation, starts, seed, warm_start=warm_start, jit=jit)
     attempts = [pipe.attempt(i, loads=False) for i in range(len(pipe.starts))]
@@ -311,6 +341,24 @@ def run(instance: Instance | str, formulation: str = "optimal", starts: int = 8,
     return SolveReport(pipe.instance.name, formulation, seed, grasps, attempts, timings, note)
 
 
-def solve(instance: Instance | str, formulation: str = "optimal", starts: int = 8, seed: int = 0) -> list[Grasp]:
-    """Verified, distinct grasps of ``instance``, best quality first (see :func:`run`)."""
+def solve(instance: Instance | str | os.PathLike, formulation: str | os.PathLike | Formulation = "optimal",
+          starts: int = 8, seed: int = 0) -> list[Grasp]:
+    """Verified, distinct grasps of ``instance``, best quality first: :func:`run`'s ``grasps``.
+
+    Args:
+        instance: a loaded :class:`~cxopt.instance.Instance`, a shipped instance name or an
+            instance ``.toml`` path.
+        formulation: a shipped formulation name, a formulation ``.toml`` path or a
+            :class:`~cxopt.nlp.formulation.Formulation`.
+        starts: number of warm starts, a whole number ≥ 1.
+        seed: seed of the warm starts, a whole number ≥ 0.
+
+    Returns:
+        A list of :class:`~cxopt.grasp.Grasp` (joints [rad], payload poses [m] and contacts in
+        the hand root frame, quality, verification, solver record; ``write_grasps`` saves them),
+        possibly empty when no start verified (``run`` tells why).
+
+    Raises:
+        InputError (and its subclasses): bad arguments or input files, as :func:`run`.
+    """
     return run(instance, formulation, starts, seed).grasps
