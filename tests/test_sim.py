@@ -304,14 +304,14 @@ def test_validate_cli(good, tmp_path, run_cli):
     assert (tmp_path / "s.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_hold_stats_of_a_validate_file(good, tmp_path, run_cli, capsys):
+def test_hold_stats_of_a_validate_file(good, allegro, tmp_path, run_cli, capsys):
     """``python -m cxopt.sim.stats`` reads the validate file and the grasp files it names."""
     from cxopt.sim.stats import hold_stats, main as stats_main
 
     strong, weak = copy.deepcopy(good), copy.deepcopy(good)
     strong.quality = {**good.quality, "value": 0.3}
     weak.quality = {**good.quality, "value": 0.01}
-    weak.joints = {j: 0.0 for j in good.joints}                    # an open hand: drops
+    weak.joints = dict(zip(allegro.joint_names, map(float, allegro.neutral())))   # an open hand: drops
     for g in (strong, weak):
         g.verification = {**(good.verification or {}), "max_penetration": 0.0}
     path = write_grasps(tmp_path / "g.jsonl", [strong, weak])
