@@ -19,6 +19,9 @@ import pinocchio as pin
 from .errors import ResultFileError
 
 SCHEMA = "cxopt.grasp/1"
+# a quaternion read is normalised if its norm is within this of 1 (values rounded to 3-4
+# decimals by hand or another tool), else rejected: a zero or garbled quaternion is no rotation
+QUATERNION_NORM_TOL = 1e-3
 SHAPES = ("sphere", "box", "cylinder", "capsule", "ellipsoid", "polytope", "mesh")
 OBSTACLE_SHAPES = (*SHAPES, "plane")
 
@@ -149,12 +152,17 @@ def _parse(d: Any, source: Path, where: str) -> Grasp:
                for i, obj in enumerate(_need(d, "objects", list, source, where))]
     obstacles = [_solid(obj, source, f"{where}obstacles[{i}].", OBSTACLE_SHAPES)
                  for i, obj in enumerate(_need(d, "obstacles", list, source, where) if "obstacles" in d else [])]
+    names = [obj["name"] for obj in objects]
     contacts = []
     for i, c in enumerate(_need(d, "contacts", list, source, where)):
         w = f"{where}contacts[{i}]."
         if not isinstance(c, dict):
             raise ResultFileError(source, w.rstrip("."), "must be an object")
-        contacts.append(Contact(link=_need(c, "link", str, source, w), object=_need(c, "object", str, source, w),
+        payload = _need(c, "object", str, source, w)
+        if payload not in names:
+            raise ResultFileError(source, f"{w}object", f"{payload!r} is not an object of the grasp "
+                                                        f"({', '.join(map(repr, names)) or 'it has none'})")
+        contacts.append(Contact(link=_need(c, "link", str, source, w), object=payload,
                                 point=_vector(c, "point", 3, source, w), normal=_vector(c, "normal", 3, source, w),
                                 signed_distance=float(_need(c, "signed_distance", (int, float), source, w))))
     return Grasp(instance=_need(d, "instance", str, source, where), hand=_need(d, "hand", str, source, where),
@@ -167,6 +175,17 @@ def _parse(d: Any, source: Path, where: str) -> Grasp:
                  obstacles=obstacles, frame=_need(d, "frame", str, source, where) if "frame" in d else "")
 
 
+def _unit_quaternion(obj: dict, source: Path, w: str) -> list[float]:
+    """``obj["quaternion"]`` [w, x, y, z] of norm 1 (normalised when within
+    :data:`QUATERNION_NORM_TOL` of 1, as given when within 1e-12); ResultFileError otherwise."""
+    q = _vector(obj, "quaternion", 4, source, w)
+    norm = math.sqrt(sum(x * x for x in q))
+    if abs(norm - 1.0) > QUATERNION_NORM_TOL:
+        raise ResultFileError(source, f"{w}quaternion",
+                              f"norm {norm:.6g} is not 1 (a rotation's [w, x, y, z] has norm 1 ± {QUATERNION_NORM_TOL:g})")
+    return q if abs(norm - 1.0) <= 1e-12 else [x / norm for x in q]
+
+
 def _solid(obj: Any, source: Path, w: str, shapes: tuple[str, ...]) -> dict:
     """One payload (``shapes`` = SHAPES, with a mass) or obstacle of a grasp file, validated; a
     mesh path made absolute (relative paths are relative to ``source``'s folder)."""
@@ -176,28 +195,46 @@ def _solid(obj: Any, source: Path, w: str, shapes: tuple[str, ...]) -> dict:
     if shape not in shapes:
         raise ResultFileError(source, f"{w}shape", f"unknown shape {shape!r}")
     _need(obj, "name", str, source, w)
-    _need(obj, "size", list, source, w)
+    if shape == "plane":          # a plane is its normal and offset; its size ([]) may be left out
+        if not any(_vector(obj, "normal", 3, source, w)):
+            raise ResultFileError(source, f"{w}normal", "must not be zero")
+        if not math.isfinite(_need(obj, "offset", (int, float), source, w)):
+            raise ResultFileError(source, f"{w}offset", "must be a finite number [m]")
+        if "size" in obj:
+            _need(obj, "size", list, source, w)
+    else:
+        _need(obj, "size", list, source, w)
     _vector(obj, "position", 3, source, w)
-    _vector(obj, "quaternion", 4, source, w)
+    quaternion = _unit_quaternion(obj, source, w)
     if shapes is SHAPES:
         _need(obj, "mass", (int, float), source, w)
-    obj = dict(obj)
+    obj = dict(obj, quaternion=quaternion)
+    if shape == "plane":
+        obj.setdefault("size", [])
     if shape == "mesh":
         m = _need(obj, "mesh", str, source, w)
         obj["mesh"] = m if Path(m).is_absolute() else str((source.parent / m).resolve())
-    if shape == "plane":
-        _vector(obj, "normal", 3, source, w)
-        if not math.isfinite(_need(obj, "offset", (int, float), source, w)):
-            raise ResultFileError(source, f"{w}offset", "must be a finite number [m]")
     return obj
 
 
-def read_grasps(path: str | Path) -> list[Grasp]:
-    """Read a ``.json`` (one grasp or a list) or ``.jsonl`` file; :class:`ResultFileError` on bad input."""
-    path = Path(path)
+def read_grasps(path: str | Path, allow_empty: bool = True) -> list[Grasp]:
+    """Read a ``.json`` (one grasp or a list) or ``.jsonl`` file; :class:`ResultFileError` on bad
+    input, and on a file without a grasp (an empty list or ``.jsonl``) unless ``allow_empty``."""
+    grasps = _read(Path(path))
+    if not grasps and not allow_empty:
+        raise ResultFileError(path, "", "no grasps in the file")
+    return grasps
+
+
+def _read(path: Path) -> list[Grasp]:
     if not path.is_file():
         raise ResultFileError(path, "", "file not found")
-    text = path.read_text()
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ResultFileError(path, "", f"not a text file (byte {exc.start} is not UTF-8)") from None
+    except OSError as exc:
+        raise ResultFileError(path, "", f"cannot read ({exc.strerror or exc})") from None
     if path.suffix == ".jsonl":
         out = []
         for n, line in enumerate(text.splitlines(), 1):
@@ -217,7 +254,10 @@ def read_grasps(path: str | Path) -> list[Grasp]:
 
 
 def write_grasps(path: str | Path, grasps: list[Grasp]) -> Path:
-    """Write grasps atomically: ``.jsonl`` one per line, else a JSON list (one object if one grasp)."""
+    """Write grasps atomically: ``.jsonl`` one per line, else a JSON list (one object if one grasp).
+
+    The text goes to ``<path>.tmp`` first, then replaces ``path``; on failure (an ``OSError``
+    such as ``path`` being a folder) the temp file is removed and the error raised."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     base = path.resolve().parent
@@ -227,8 +267,13 @@ def write_grasps(path: str | Path, grasps: list[Grasp]) -> Path:
     else:
         text = json.dumps(dicts[0] if len(dicts) == 1 else dicts, indent=1) + "\n"
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if tmp.is_file():           # no half-written temp file left behind
+            tmp.unlink()
+        raise
     return path
 
 

@@ -53,6 +53,13 @@ def test_single_grasp_is_one_object(tmp_path):
     (lambda d: d["obstacles"][0].update(normal=[1, 0]), "obstacles[0].normal"),
     (lambda d: d["obstacles"][0].update(shape="table"), "obstacles[0].shape"),
     (lambda d: d.update(obstacles={}), "obstacles"),
+    (lambda d: d["objects"][0].update(quaternion=[0, 0, 0, 0]), "objects[0].quaternion"),
+    (lambda d: d["objects"][0].update(quaternion=[2, 0, 0, 0]), "objects[0].quaternion"),
+    (lambda d: d["obstacles"][0].update(quaternion=[0.9, 0, 0, 0]), "obstacles[0].quaternion"),
+    (lambda d: d["contacts"][0].update(object="nosuch_obj"), "contacts[0].object"),
+    (lambda d: d["obstacles"][0].pop("normal"), "obstacles[0].normal"),
+    (lambda d: [d["obstacles"][0].pop(k) for k in ("normal", "offset", "size")], "obstacles[0].normal"),
+    (lambda d: d["obstacles"][0].update(normal=[0, 0, 0]), "obstacles[0].normal"),
 ])
 def test_bad_grasp_file(tmp_path, mutate, key):
     d = _grasp("allegro_sphere_table").to_dict()
@@ -132,3 +139,65 @@ def test_the_file_says_how_it_was_checked(tmp_path):
     assert d["quality"]["torque_scale"] == [p.shape.radius for p in inst.payloads]
     assert d["verification"]["tolerances"]["penetration"] == inst.thresholds.penetration_tolerance
     assert read_grasps(tmp_path / "g.json")[0].frame == inst.hand.root
+
+
+def test_a_failed_write_leaves_no_temp_file(tmp_path):
+    """Writing over a folder fails (OSError) and removes its ``.tmp`` file; the folder stays."""
+    (tmp_path / "g.json").mkdir()
+    with pytest.raises(OSError):
+        write_grasps(tmp_path / "g.json", [_grasp("paper_utah_mit_sphere")])
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["g.json"] and (tmp_path / "g.json").is_dir()
+
+
+@pytest.mark.parametrize("name", ["bin.json", "bin.jsonl"])
+def test_a_binary_file_is_a_result_file_error(tmp_path, name):
+    p = tmp_path / name
+    p.write_bytes(b'{"schema": "\xa6\xff\x00"}')
+    with pytest.raises(ResultFileError) as err:
+        read_grasps(p)
+    assert err.value.key == "" and "not a text file" in err.value.problem and "byte 12 " in err.value.problem
+
+
+def test_a_nearly_unit_quaternion_is_normalised(tmp_path):
+    """Within QUATERNION_NORM_TOL of norm 1 (numbers rounded by hand) a quaternion is read as
+    the unit quaternion of its direction; an exact one is read as written."""
+    from cxopt.grasp import QUATERNION_NORM_TOL
+
+    d = _grasp("allegro_sphere_table").to_dict()
+    exact = list(d["obstacles"][0]["quaternion"])
+    d["objects"][0]["quaternion"] = [0.7071, 0.0, 0.7071, 0.0]
+    p = tmp_path / "rounded.json"
+    p.write_text(json.dumps(d))
+    g = read_grasps(p)[0]
+    assert np.allclose(g.objects[0]["quaternion"], [2 ** -0.5, 0, 2 ** -0.5, 0], atol=1e-15)
+    assert g.obstacles[0]["quaternion"] == exact
+    assert abs(np.linalg.norm([0.7071, 0.7071]) - 1) < QUATERNION_NORM_TOL
+
+
+def test_a_plane_needs_no_size(tmp_path):
+    d = _grasp("allegro_sphere_table").to_dict()
+    del d["obstacles"][0]["size"]
+    p = tmp_path / "plane.json"
+    p.write_text(json.dumps(d))
+    assert read_grasps(p)[0].obstacles[0]["size"] == []
+
+
+@pytest.mark.parametrize("text, name", [("", "e.jsonl"), ("\n\n", "e.jsonl"), ("[]", "e.json")])
+def test_a_file_without_grasps_reads_empty_or_fails_when_grasps_are_needed(tmp_path, text, name):
+    p = tmp_path / name
+    p.write_text(text)
+    assert read_grasps(p) == []
+    with pytest.raises(ResultFileError, match="no grasps in the file"):
+        read_grasps(p, allow_empty=False)
+
+
+def test_readme_lists_every_field_a_file_has():
+    """The README's format table names every top-level field written (and a batch line's task)."""
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    section = text.split("## Grasp file format (`cxopt.grasp/1`)", 1)[1].split("\n## ", 1)[0]
+    listed = {name for row in section.splitlines() if row.startswith("| `")
+              for name in re.findall(r"`(\w+)`", row.split("|")[1])}
+    assert set(_grasp("allegro_sphere_table").to_dict()) | {"task"} <= listed

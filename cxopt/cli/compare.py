@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import shlex
-from pathlib import Path
 
-from ..errors import InputError
 from .batch import _number
+from .outputs import check_folder, write_text, writing
 
 
 def register(sub):
@@ -34,18 +33,18 @@ def run(args) -> int:
     from ..compare import compare, write_comparison
     from ..compare.report import metric_rows
     from ..instance import load_instance
+    from ..nlp.formulation import load_formulation
     from .table import format_table
 
     kw = dict(resolution=args.resolution, starts=_number(args.starts, "starts", 1), formulation=args.formulation,
               seed=_number(args.seed, "seed", 0), top=_number(args.top, "top", 1),
               verify_max=_number(args.verify_max, "verify-max", 0), max_cells=_number(args.max_cells, "max-cells", 1),
               max_combos=_number(args.max_combos, "max-combos", 1))
+    out = check_folder(args.out, "--out")
+    load_formulation(args.formulation)          # a bad formulation fails before the folder is made
     instances = [load_instance(s) for s in args.instances]
-    out = Path(args.out)
-    try:
+    with writing(out, "--out"):
         out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputError(out, "--out", f"cannot write ({exc.strerror or exc})") from None
     sections = []
     for inst in instances:
         grid, solver = compare(inst, **kw)
@@ -55,6 +54,6 @@ def run(args) -> int:
     command = shlex.join(["cxopt", "compare", *args.instances, "--resolution", args.resolution, "--starts",
                           str(kw["starts"]), "--formulation", args.formulation, "--seed", str(kw["seed"]),
                           "--top", str(kw["top"]), "--out", str(out)])
-    (out / "compare.md").write_text(f"# Grid vs solver\n\nRegenerate: `{command}`\n\n" + "\n".join(sections))
+    write_text(out / "compare.md", f"# Grid vs solver\n\nRegenerate: `{command}`\n\n" + "\n".join(sections), "--out")
     print(f"wrote {out / 'compare.md'}")
     return 0

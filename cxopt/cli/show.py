@@ -6,6 +6,7 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..grasp import read_grasps
+from .outputs import check_file
 
 
 def register(sub):
@@ -30,9 +31,8 @@ def register(sub):
 
 
 def run(args) -> int:
-    grasps = read_grasps(args.result)
-    if not grasps:
-        raise InputError(args.result, "", "no grasps in the file")
+    check_file(args.out, "--out", (".png",), ignore_case=True)
+    grasps = read_grasps(args.result, allow_empty=False)
     if args.index:
         for i in args.index:
             if not 0 <= i < len(grasps):
@@ -42,8 +42,6 @@ def run(args) -> int:
         if args.max < 1:
             raise InputError(args.result, "--max", "must be >= 1")
         indices = list(range(min(len(grasps), args.max)))
-    if not Path(args.out).suffix.lower() == ".png":
-        raise InputError(args.out, "--out", "must be a .png file")
     if args.slice:
         from ..viz.slices import slice_picture
 

@@ -13,6 +13,8 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..grasp import read_grasps
+from ..grasp_hand import check_grasp_hand
+from .outputs import check_file, write_text, writing
 from .table import format_table
 
 
@@ -38,7 +40,11 @@ def register(sub):
 
 
 def _fmt(x: float, scale: float = 1.0, digits: int = 1) -> str:
-    return "-" if x is None or not math.isfinite(x) else f"{x * scale:.{digits}f}"
+    """``x * scale`` to ``digits`` decimals ("-" if None or not finite; never "-0.0")."""
+    if x is None or not math.isfinite(x):
+        return "-"
+    text = f"{x * scale:.{digits}f}"
+    return text[1:] if text.startswith("-") and float(text) == 0 else text
 
 
 def _skipped_text(skipped: dict[str, int]) -> str:
@@ -53,9 +59,11 @@ def run(args) -> int:
     from ..sim.batch import params_with, summarize, validate_grasps
 
     params = params_with(args.overrides)
+    out = check_file(args.out, "--out", (".json",)) if args.out else None
+    figure = check_file(args.figure, "--figure", (".png",), ignore_case=True) if args.figure else None
     files = []
     for path in args.results:
-        grasps = read_grasps(path)
+        grasps = read_grasps(path, allow_empty=False)
         indices = list(range(len(grasps)))
         if args.index:
             for i in args.index:
@@ -68,6 +76,8 @@ def run(args) -> int:
         indices = [i for i in indices if i not in skip]
         if args.verified_only:
             indices = [i for i in indices if grasps[i].verified]
+        for i in indices:               # what needs the URDF, before the first simulation
+            check_grasp_hand(grasps[i], path, f"grasp {i}: " if len(grasps) > 1 else "")
         files.append((path, grasps, indices, skipped))
 
     def progress(rec):
@@ -81,13 +91,13 @@ def run(args) -> int:
         docs.append({"file": str(path), "records": records, "summary": summarize(records), "skipped": skipped})
     doc = {"schema": "cxopt.validate/1", "params": params.to_dict(), "files": docs}
     text = json.dumps(doc, indent=1, allow_nan=False)
-    if args.out:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(text + "\n")
-    if args.figure:
+    if out:
+        write_text(out, text + "\n", "--out")
+    if figure:
         from ..viz.success import success_figure
 
-        success_figure(doc, args.figure)
+        with writing(figure, "--figure"):
+            success_figure(doc, figure)
     if args.json:
         print(text)
         return 0
