@@ -299,27 +299,32 @@ def test_resume_after_sigkill_runs_every_task_once(tmp_path):
     assert out.read_bytes().endswith(b"\n") and len(read_grasps(out)) == 8
 
 
-def test_a_formulation_fixed_in_place_reruns_the_failed_tasks(tmp_path):
-    """The audit's case: a bad Ipopt option fails every task; fixed in the same file (same key),
-    the next run solves them, and the summary counts each task once."""
+def test_failed_tasks_run_again_on_the_next_run(tmp_path):
+    """Tasks that timed out are run again by the next invocation (same keys: the time limit is
+    not part of them), and the summary counts each task once. A bad Ipopt option (the audit's
+    case) now stops the batch before any task, so it leaves nothing to rerun."""
     from cxopt.nlp.formulation import resolve_formulation_path
 
-    good = resolve_formulation_path("optimal").read_text()
-    form, out, summary = tmp_path / "f.toml", tmp_path / "b.jsonl", tmp_path / "s.json"
-    form.write_text(good.replace("[ipopt]\n", "[ipopt]\nnot_an_ipopt_option = 3\n", 1))
-    argv = CLI + ["batch", INSTANCE, "--starts", "2", "--workers", "2", "--formulation", str(form), "--out", str(out),
+    out, summary = tmp_path / "b.jsonl", tmp_path / "s.json"
+    argv = CLI + ["batch", INSTANCE, "--starts", "2", "--workers", "2", "--out", str(out),
                   "--no-progress", "--summary", str(summary)]
-    first = subprocess.run(argv, capture_output=True, text=True, timeout=300)
+    first = subprocess.run(argv + ["--time-limit", "0.001"], capture_output=True, text=True, timeout=300)
     assert first.returncode == 0, first.stderr
-    assert [d["task"]["status"] for d in read_lines(out)] == ["error"] * 2
-    assert "not_an_ipopt_option" in read_lines(out)[0]["task"]["message"]
-    form.write_text(good)
+    assert [d["task"]["status"] for d in read_lines(out)] == ["timeout"] * 2
     again = subprocess.run(argv, capture_output=True, text=True, timeout=300)
     assert again.returncode == 0, again.stderr
     assert "0 already in" in again.stdout and "2 run now (2 retried, 0 failed)" in again.stdout
     s = json.loads(summary.read_text())["instances"][0]
     assert (s["attempts"], s["failed_tasks"]) == (2, 0) and s["verified"] >= 1
     assert len(read_lines(out)) == 4
+
+    form, other = tmp_path / "f.toml", tmp_path / "c.jsonl"
+    form.write_text(resolve_formulation_path("optimal").read_text().replace(
+        "[ipopt]\n", "[ipopt]\nnot_an_ipopt_option = 3\n", 1))
+    bad = subprocess.run(CLI + ["batch", INSTANCE, "--starts", "2", "--formulation", str(form), "--out", str(other),
+                                "--no-progress"], capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and "ipopt.not_an_ipopt_option" in bad.stderr
+    assert len(bad.stderr.strip().splitlines()) == 1 and not (other.exists() and other.read_text().strip())
 
 
 # ------------------------------------------------------------------------------ CLI errors
