@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -33,6 +34,7 @@ def register(sub):
     p.add_argument("--max-cells", default="20000000", metavar="N", help="cell budget per decomposed subgrid")
     p.add_argument("--max-combos", default="5000000", metavar="N", help="budget of candidate combinations")
     p.add_argument("--json", action="store_true", help="print the counts as JSON")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     return p
 
 
@@ -106,7 +108,12 @@ def run(args) -> int:
     if not args.no_figures and figure_dir is None:
         figure_dir = check_folder(out.with_name(out.stem + "_figures"), "--figures")
     t0 = time.perf_counter()
-    result = run_grid(inst, counts, sets=args.sets, max_cells=max_cells, max_combos=max_combos)
+
+    def progress(msg: str) -> None:
+        if not args.quiet:
+            print(f"cxopt grid: {msg} ({time.perf_counter() - t0:.1f} s)", file=sys.stderr, flush=True)
+
+    result = run_grid(inst, counts, sets=args.sets, max_cells=max_cells, max_combos=max_combos, progress=progress)
     search_time = time.perf_counter() - t0
     grasps = grid_grasps(result, top or None, total_time=search_time)
     with writing(out, "--out"):

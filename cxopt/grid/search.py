@@ -310,6 +310,7 @@ def run_grid(instance, counts: list[int] | None = None, *, sets: str = "all", ma
                     alive[cand] = False
                     break
         stages.append(("not near a singularity", int(alive.sum())))
+        say(f"{int(alive.sum())} not near a singularity")
         lim = JointLimits(instance)
         idx = np.flatnonzero(alive)
         Q = np.tile(instance.q_nominal, (len(idx), 1))
@@ -327,7 +328,11 @@ def run_grid(instance, counts: list[int] | None = None, *, sets: str = "all", ma
     survivors = np.flatnonzero(alive)
     quality = np.zeros(len(survivors))
     contacts: list[list[LinkDistance]] = []
+    say(f"quality of {len(survivors)} survivors")
+    step = max(1, len(survivors) // 10)
     for s_i, cand in enumerate(survivors):
+        if s_i and s_i % step == 0:
+            say(f"quality: {s_i} of {len(survivors)}")
         found = [d for t_i in range(len(active)) for d in contacts_of_row(t_i, int(rows[cand, t_i]))]
         pid = pose_cell_id(cand)
         found += contacts_of_pose(pid)
