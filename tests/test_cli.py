@@ -193,3 +193,11 @@ def test_validate_never_prints_minus_zero(x, scale, digits, text):
     from cxopt.cli.validate import _fmt
 
     assert _fmt(x, scale, digits) == text
+
+
+def test_a_closed_stdout_is_no_traceback():
+    """``cxopt instances | head -0``: the reader goes away before cxopt writes."""
+    p = subprocess.Popen([sys.executable, "-m", "cxopt", "instances"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p.stdout.close()
+    err = p.stderr.read().decode()
+    assert p.wait(timeout=120) == 1 and "Traceback" not in err and "Error" not in err

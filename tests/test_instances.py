@@ -143,3 +143,14 @@ def test_a_urdf_without_movable_joints_is_a_hand_error(write_toml, tmp_path):
     path = write_toml(BASE.replace('hand = "allegro"', 'hand = "rigid.urdf"'))
     with pytest.raises(HandError, match="no movable joint"):
         load_instance(path)
+
+
+def test_a_joint_naming_a_missing_link_is_one_hand_error(write_toml, tmp_path, capfd):
+    """Caught before Pinocchio, whose URDF parser would print its own lines to stderr."""
+    (tmp_path / "broken.urdf").write_text(
+        "<robot name='b'><link name='palm'/><joint name='j' type='revolute'><parent link='palm'/>"
+        "<child link='nosuch'/><limit lower='0' upper='1'/></joint></robot>")
+    path = write_toml(BASE.replace('hand = "allegro"', 'hand = "broken.urdf"'))
+    with pytest.raises(HandError, match="child link 'nosuch'"):
+        load_instance(path)
+    assert capfd.readouterr().err == ""

@@ -331,6 +331,25 @@ def test_validate_skips_task_errors_of_a_batch_file(good, tmp_path, run_cli):
     assert code == 0 and "(1 task error skipped)" in out.splitlines()[0]
 
 
+def test_show_and_trace_refuse_what_is_no_grasp(good, tmp_path, run_cli, capsys):
+    """``cxopt show --index`` on a batch task's error line, and trace times outside the push."""
+    from cxopt.batch.tasks import Task
+    from cxopt.batch.work import failure_line, instance_of
+    from cxopt.sim.trace import main as trace_main
+
+    task = Task("constructed", "constructed", "optimal", 1, 0, 0)
+    path = tmp_path / "batch.jsonl"
+    path.write_text(json.dumps(failure_line(instance_of("paper_utah_mit_sphere"), task, "error", "boom", 0.1, "w")) + "\n")
+    code, out, err = run_cli("show", path, "--index", "0", "--out", tmp_path / "s.png")
+    assert code == 2 and "task" in err and len(err.strip().splitlines()) == 1
+    code, out, err = run_cli("show", path, "--out", tmp_path / "s.png")
+    assert code == 2 and "no grasps" in err
+    grasp_file = write_grasps(tmp_path / "g.json", [good])
+    for times in ("-5,80", "80,2500"):
+        assert trace_main([str(grasp_file), f"--times={times}"]) == 2
+        assert "must lie in the push" in capsys.readouterr().err
+
+
 def test_hold_stats_of_a_validate_file(good, allegro, tmp_path, run_cli, capsys):
     """``python -m cxopt.sim.stats`` reads the validate file and the grasp files it names."""
     from cxopt.sim.stats import hold_stats, main as stats_main

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from .. import __version__
@@ -50,6 +51,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"cxopt {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:                 # the reader of stdout went away (``| head``): no traceback
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())   # nor at the exit's flush
+        return 1
 
 
 def _run(args) -> int:

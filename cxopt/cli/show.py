@@ -32,16 +32,23 @@ def register(sub):
 
 def run(args) -> int:
     check_file(args.out, "--out", (".png",), ignore_case=True)
+    from ..batch.skip import skipped_lines
+
     grasps = read_grasps(args.result, allow_empty=False)
+    skip = skipped_lines(args.result)        # a batch file's task-error placeholders: no grasp to draw
     if args.index:
         for i in args.index:
             if not 0 <= i < len(grasps):
                 raise InputError(args.result, "--index", f"{i} out of range (the file has {len(grasps)} grasps)")
+            if i in skip:
+                raise InputError(args.result, "--index", f"line {i} is a batch task's {skip[i]} line, not a grasp")
         indices = list(args.index)
     else:
         if args.max < 1:
             raise InputError(args.result, "--max", "must be >= 1")
-        indices = list(range(min(len(grasps), args.max)))
+        indices = [i for i in range(len(grasps)) if i not in skip][:args.max]
+        if not indices:
+            raise InputError(args.result, "", "no grasps in the file (only batch task errors)")
     if args.slice:
         from ..viz.slices import slice_picture
 

@@ -62,6 +62,9 @@ def _read_tree(urdf: Path) -> UrdfTree:
         p, c = el.find("parent"), el.find("child")
         if p is None or c is None:
             raise HandError(urdf, f"joint {el.get('name')}", "needs <parent> and <child>")
+        for end, tag in ((p, "parent"), (c, "child")):
+            if end.get("link") not in links:      # urdfdom would print its own lines to stderr
+                raise HandError(urdf, f"joint {el.get('name')}", f"{tag} link {end.get('link')!r} is not a <link> of the file")
         parent[c.get("link")] = p.get("link")
         joint_of[c.get("link")] = el.get("name")
         jtype[el.get("name")] = el.get("type")

@@ -97,7 +97,7 @@ def format_trace(trace: Trace) -> str:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="python -m cxopt.sim.trace", description=__doc__.splitlines()[0])
     p.add_argument("file", help="a grasp file (.json / .jsonl)")
     p.add_argument("--index", type=int, default=0, help="which grasp of the file (0-based)")
     p.add_argument("--direction", choices=list(DIRECTIONS), default="+x",
@@ -108,6 +108,12 @@ def main(argv=None) -> int:
         times = [float(t) for t in a.times.split(",") if t.strip()]
     except ValueError:
         print(f"cxopt: --times: not a comma-separated list of numbers: {a.times!r}", file=sys.stderr)
+        return 2
+    limit = 1e3 * HoldParams().force_time
+    outside = [t for t in times if not 0.0 <= t <= limit]
+    if outside or not times:
+        print(f"cxopt: --times: each time must lie in the push, 0 to {limit:g} ms"
+              + (f" (got {outside[0]:g})" if outside else " (none given)"), file=sys.stderr)
         return 2
     try:
         grasps = read_grasps(a.file)
