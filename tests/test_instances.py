@@ -136,21 +136,15 @@ def test_ycb_instance_centres_the_mesh(tmp_path):
     assert main(["--dir", str(src), "--out", str(tmp_path / "x.md"), "nope"]) == 2
 
 
-def test_a_urdf_without_movable_joints_is_a_hand_error(write_toml, tmp_path):
-    (tmp_path / "rigid.urdf").write_text(
-        "<robot name='rigid'><link name='palm'/><link name='tip'/>"
-        "<joint name='fix' type='fixed'><parent link='palm'/><child link='tip'/></joint></robot>")
-    path = write_toml(BASE.replace('hand = "allegro"', 'hand = "rigid.urdf"'))
-    with pytest.raises(HandError, match="no movable joint"):
-        load_instance(path)
-
-
-def test_a_joint_naming_a_missing_link_is_one_hand_error(write_toml, tmp_path, capfd):
-    """Caught before Pinocchio, whose URDF parser would print its own lines to stderr."""
-    (tmp_path / "broken.urdf").write_text(
-        "<robot name='b'><link name='palm'/><joint name='j' type='revolute'><parent link='palm'/>"
-        "<child link='nosuch'/><limit lower='0' upper='1'/></joint></robot>")
-    path = write_toml(BASE.replace('hand = "allegro"', 'hand = "broken.urdf"'))
-    with pytest.raises(HandError, match="child link 'nosuch'"):
+@pytest.mark.parametrize("body, message", [
+    ("<link name='palm'/><link name='tip'/>"                                   # a rigid URDF
+     "<joint name='fix' type='fixed'><parent link='palm'/><child link='tip'/></joint>", "no movable joint"),
+    ("<link name='palm'/><joint name='j' type='revolute'><parent link='palm'/>"  # caught before urdfdom,
+     "<child link='nosuch'/><limit lower='0' upper='1'/></joint>", "child link 'nosuch'"),  # which prints
+])
+def test_a_urdf_cxopt_cannot_use_is_one_hand_error(write_toml, tmp_path, capfd, body, message):
+    (tmp_path / "hand.urdf").write_text(f"<robot name='h'>{body}</robot>")
+    path = write_toml(BASE.replace('hand = "allegro"', 'hand = "hand.urdf"'))
+    with pytest.raises(HandError, match=message):
         load_instance(path)
     assert capfd.readouterr().err == ""
