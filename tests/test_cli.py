@@ -11,6 +11,21 @@ from cxopt import __version__
 from cxopt.cli import main
 
 
+
+def _fail_on_load_instance(monkeypatch):
+    """Every binding of ``load_instance`` fails the test ("work started"); the modules that bind
+    it at import are imported first, so none keeps the failing stand-in after the test."""
+    import importlib
+
+    import cxopt.instance
+
+    for name in ("cxopt.cli.solve", "cxopt.pipeline.run", "cxopt.compare.study", "cxopt.pipeline.bench"):
+        importlib.import_module(name)
+    real = cxopt.instance.load_instance
+    for mod in list(sys.modules.values()):
+        if getattr(mod, "__name__", "").startswith("cxopt") and getattr(mod, "load_instance", None) is real:
+            monkeypatch.setattr(mod, "load_instance", lambda *a, **k: pytest.fail("work started"))
+
 def test_version(capsys):
     with pytest.raises(SystemExit) as e:
         main(["--version"])
@@ -99,10 +114,8 @@ def _bad_outputs(tmp_path):
 def test_unwritable_output_is_one_line_exit_2_before_any_work(tmp_path, capsys, monkeypatch, command, flag, suffix):
     """An output path in /proc, under a file, or that is a folder: one line naming the path and
     the flag, exit 2, before any instance is loaded; nothing left behind (no ``.tmp`` file)."""
-    import cxopt.instance
-
     grasps = _grasp_file(tmp_path)
-    monkeypatch.setattr(cxopt.instance, "load_instance", lambda *a, **k: pytest.fail("work started"))
+    _fail_on_load_instance(monkeypatch)
     for template, says in _bad_outputs(tmp_path):
         path = template.format(name=f"x{suffix}", suffix=suffix)
         argv = [a.format(grasps=grasps) for a in command] + [flag, path]
@@ -134,9 +147,7 @@ def test_output_suffix_is_checked_by_every_command(tmp_path, capsys, monkeypatch
 
 
 def test_compare_output_folder_is_checked_before_any_work(tmp_path, capsys, monkeypatch):
-    import cxopt.instance
-
-    monkeypatch.setattr(cxopt.instance, "load_instance", lambda *a, **k: pytest.fail("work started"))
+    _fail_on_load_instance(monkeypatch)
     (tmp_path / "a_file").write_text("x")
     for out, says in (("/proc/cxopt_test", "cannot write in /proc"), (tmp_path / "a_file", "is a file, not a folder")):
         assert main(["compare", "paper_utah_mit_sphere", "--out", str(out)]) == 2

@@ -94,6 +94,7 @@ def test_mesh_options_go_over_the_others(tmp_path):
     ('[ipopt_retry]\nmu_strategy = "nonsense"\n', "ipopt_retry.mu_strategy", "one of monotone, adaptive"),
     ("[ipopt_mesh]\nmu_strategy = 3\n", "ipopt_mesh.mu_strategy", "must be a string"),
     ("[ipopt_retry_mesh]\nmax_iter = -1\n", "ipopt_retry_mesh.max_iter", "0 <= max_iter <= +inf"),
+    ("[ipopt]\nmax_iter = false\n", "ipopt.max_iter", "got bool"),           # would run 0 iterations
 ])
 def test_ipopt_options_are_checked_by_ipopt_at_load(tmp_path, capsys, text, key, says):
     """Every option of the four Ipopt tables is tried on Ipopt when the file is read: unknown,
@@ -105,6 +106,14 @@ def test_ipopt_options_are_checked_by_ipopt_at_load(tmp_path, capsys, text, key,
         load_formulation(path)
     assert err.value.key == key and says in err.value.problem and str(path) in str(err.value)
     assert capsys.readouterr().out == ""
+
+
+def test_a_true_or_false_option_given_in_code_is_rejected():
+    from cxopt.nlp.ipopt_check import option_problem
+
+    assert "got false" in option_problem("max_iter", False)              # CasADi would pass 0
+    assert 'take "yes" or "no"' in option_problem("warm_start_init_point", True)
+    assert option_problem("warm_start_init_point", "yes") is None
 
 
 def test_every_shipped_ipopt_option_passes_the_check():

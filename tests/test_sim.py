@@ -348,6 +348,20 @@ def test_show_and_trace_refuse_what_is_no_grasp(good, tmp_path, run_cli, capsys)
     for times in ("-5,80", "80,2500"):
         assert trace_main([str(grasp_file), f"--times={times}"]) == 2
         assert "must lie in the push" in capsys.readouterr().err
+    assert trace_main([str(path), "--index", "0"]) == 2
+    assert "not a grasp" in capsys.readouterr().err
+
+
+def test_a_mesh_that_is_not_closed_is_the_grasp_files_error(good, tmp_path):
+    import trimesh
+
+    m = trimesh.creation.icosphere(2, 0.03)
+    trimesh.Trimesh(m.vertices, m.faces[1:]).export(tmp_path / "open.obj")     # one face missing
+    g = copy.deepcopy(good)
+    g.objects[0].update(shape="mesh", mesh=str(tmp_path / "open.obj"), size=[], scale=1.0)
+    with pytest.raises(ResultFileError) as err:
+        build_model(g, source="g.json")
+    assert err.value.path == "g.json" and err.value.key == "objects[0].mesh" and "open.obj" in err.value.problem
 
 
 def test_hold_stats_of_a_validate_file(good, allegro, tmp_path, run_cli, capsys):
@@ -368,6 +382,12 @@ def test_hold_stats_of_a_validate_file(good, allegro, tmp_path, run_cli, capsys)
     assert len(s.depth_gap) == 2 and abs(s.depth_gap[0]) < 1e-4   # contacts within 0.1 mm of the ball
     assert stats_main([str(tmp_path / "v.json")]) == 0
     assert "held 1 of 2" in capsys.readouterr().out
+    doc = json.loads((tmp_path / "v.json").read_text())
+    doc["files"][0]["file"] = "g.jsonl"                 # relative to the validate file's folder
+    del doc["files"][0]["records"][1]["passed"]
+    (tmp_path / "rel.json").write_text(json.dumps(doc))
+    with pytest.raises(ResultFileError, match=r"records\[1\]\.passed"):
+        hold_stats(tmp_path / "rel.json")
     (tmp_path / "bad.json").write_text("[1, 2]")
     for bad in (tmp_path / "bad.json", tmp_path / "missing.json"):
         assert stats_main([str(bad)]) == 2

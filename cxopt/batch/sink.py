@@ -62,15 +62,20 @@ def is_failure(line: dict) -> bool:
     return isinstance(task, dict) and task.get("status", "done") != "done"
 
 
-def latest(lines: list[dict]) -> list[dict]:
-    """The last line of each task key, in the order the keys first appear; lines without a key
-    are left out."""
-    last: dict[tuple, dict] = {}
-    for ln in lines:
+def last_index(lines: list[dict]) -> dict[tuple, int]:
+    """Task key -> the index of its last line, in the order the keys first appear; lines
+    without a key are left out."""
+    last: dict[tuple, int] = {}
+    for i, ln in enumerate(lines):
         k = line_key(ln)
         if k is not None:
-            last[k] = ln                     # a dict keeps the key's first position
-    return list(last.values())
+            last[k] = i                      # a dict keeps the key's first position
+    return last
+
+
+def latest(lines: list[dict]) -> list[dict]:
+    """The last line of each task key (:func:`last_index`)."""
+    return [lines[i] for i in last_index(lines).values()]
 
 
 _OPEN: "weakref.WeakSet[Sink]" = weakref.WeakSet()

@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from .sink import is_failure, line_key
+from .sink import is_failure, last_index, line_key
 
 TASK_ERROR = "task error"
 SUPERSEDED = "superseded"
@@ -27,7 +27,7 @@ def skipped_lines(path: str | Path) -> dict[int, str]:
     if path.suffix != ".jsonl":
         return {}
     lines = [json.loads(s) for s in path.read_text().splitlines() if s.strip()]
-    last = {line_key(ln): i for i, ln in enumerate(lines)}
+    last = last_index(lines)
     out = {}
     for i, ln in enumerate(lines):
         key = line_key(ln)

@@ -99,12 +99,12 @@ def run(args) -> int:
     top = _int(args.top, "top", 0)
     max_cells = _int(args.max_cells, "max-cells", 1)
     max_combos = _int(args.max_combos, "max-combos", 1)
-    out = check_file(args.out, "--out", GRASP_SUFFIXES) if args.out else None   # before any work
+    out = check_file(args.out, "--out", GRASP_SUFFIXES, replaced=True) if args.out else None   # before any work
     figure_dir = check_folder(args.figures, "--figures") if args.figures and not args.no_figures else None
     inst = load_instance(args.instance)
     space = CXSpace(inst)
     counts = parse_resolution(args.resolution, space.dim, space.names)
-    out = out or check_file(f"grid_{inst.name}.json", "--out", GRASP_SUFFIXES)
+    out = out or check_file(f"grid_{inst.name}.json", "--out", GRASP_SUFFIXES, replaced=True)
     if not args.no_figures and figure_dir is None:
         figure_dir = check_folder(out.with_name(out.stem + "_figures"), "--figures")
     t0 = time.perf_counter()

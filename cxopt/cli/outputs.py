@@ -36,17 +36,20 @@ def _existing_ancestor(path: Path, flag: str, shown: Path) -> Path:
     return parent
 
 
-def check_file(path: str | Path, flag: str, suffixes: tuple[str, ...] = (), *, ignore_case: bool = False) -> Path:
+def check_file(path: str | Path, flag: str, suffixes: tuple[str, ...] = (), *, ignore_case: bool = False,
+               replaced: bool = False) -> Path:
     """``path`` as a :class:`Path` if a command can write it (creating missing folders):
-    ``suffixes`` (when given) allowed endings; not a folder; an existing file writable; the
-    nearest existing folder above it writable. Creates nothing. InputError naming ``flag`` else."""
+    ``suffixes`` (when given) allowed endings; not a folder; an existing file writable, unless
+    ``replaced`` (the writer puts a new file in its place, as :func:`cxopt.grasp.write_grasps`
+    does: only the folder must be writable); the nearest existing folder above it writable.
+    Creates nothing. InputError naming ``flag`` else."""
     path = Path(path)
     suffix = path.suffix.lower() if ignore_case else path.suffix
     if suffixes and suffix not in suffixes:
         raise InputError(path, flag, f"must end in {' or '.join(suffixes)}")
     if path.is_dir():
         raise InputError(path, flag, "is a folder, not a file")
-    if path.exists():
+    if path.exists() and not replaced:
         try:
             with open(path, "ab"):          # writable, and left as it is
                 pass

@@ -41,7 +41,7 @@ def run(args) -> int:
             if not 0 <= i < len(grasps):
                 raise InputError(args.result, "--index", f"{i} out of range (the file has {len(grasps)} grasps)")
             if i in skip:
-                raise InputError(args.result, "--index", f"line {i} is a batch task's {skip[i]} line, not a grasp")
+                raise InputError(args.result, "--index", f"grasp {i} is a batch task's {skip[i]} line, not a grasp")
         indices = list(args.index)
     else:
         if args.max < 1:

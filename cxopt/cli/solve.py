@@ -51,7 +51,7 @@ def _reasons(report, width: int = 100) -> str:
 
 def run(args) -> int:
     check_starts_seed(args.starts, args.seed, ("--starts", "--seed"))
-    out = check_file(args.out, "--out", GRASP_SUFFIXES) if args.out else None
+    out = check_file(args.out, "--out", GRASP_SUFFIXES, replaced=True) if args.out else None
     inst = load_instance(args.instance)
     report = run_pipeline(inst, args.formulation, args.starts, args.seed)
     if out and report.grasps:

@@ -58,6 +58,8 @@ def option_problem(key: str, value) -> str | None:
     problem = None
     if "No such IPOPT option" in error:
         problem = "not an Ipopt option"
+    elif isinstance(value, bool):            # CasADi would pass true/false on as 1/0
+        problem = f"must be a number or a string, got {str(value).lower()} (Ipopt's yes/no options take \"yes\" or \"no\")"
     elif "type mismatch" in error:
         kind = next((v for k, v in _TYPES.items() if k in error), "another type")
         problem = f"must be {kind}, got {value!r}"

@@ -6,9 +6,10 @@ triangles clipped to the cell, with the cell's corners that lie inside the solid
 contains that part, so the pieces together cover the solid; where it bridges a concavity it lies
 *outside* the surface, and a hand link touching the true surface there starts inside the
 simulated payload. The piece whose hull lies farthest outside (its *deviation*: the largest exact
-signed distance of points sampled on its hull's faces) is split in two, across the principal
-axis and at the fraction (¼, ½, ¾) of its extent whose two hulls have the least volume, until every
-deviation is at most ``deviation`` or there are ``max_pieces`` pieces.
+signed distance of points sampled on its hull's faces: a lower estimate) is split in two, across
+the one of the three principal axes and at the fraction (¼, ½, ¾) of its extent whose two hulls
+have the least volume, until every deviation is at most ``deviation`` or there are
+``max_pieces`` pieces.
 
 The pieces' masses are shared by hull volume, a uniform density over the simulated geometry.
 """

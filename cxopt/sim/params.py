@@ -31,7 +31,7 @@ class HoldParams:
         armature: reflected rotor inertia added to every hand joint [kg·m²] (keeps the stiff
             servo stable at ``timestep``).
         joint_damping: passive damping of every hand joint [N·m·s/rad].
-        joint_frictionloss: dry friction of every hand joint [N·m], in place of the URDF's
+        joint_frictionloss: dry friction of every hand joint [N·m; N if prismatic], in place of the URDF's
             ``<dynamics friction>`` (MuJoCo reads it as ``frictionloss``; the Allegro URDF's
             5–12 N·m would hold a finger against any correction the 5 N·m/rad servo makes).
 

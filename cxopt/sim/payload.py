@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ResultFileError
+from ..errors import GeometryError, ResultFileError
 from .convex import Decomposition, convex_pieces
 
 # number of size entries of each primitive shape and the MuJoCo geom type name
@@ -63,6 +63,8 @@ def _scale(obj: dict, key: str, source) -> np.ndarray:
 
 @lru_cache(maxsize=16)
 def _decompose(path: str, scale: tuple[float, float, float]) -> Decomposition:
+    """The mesh's convex pieces; its exact signed distance (a closed, consistently oriented
+    mesh: :class:`~cxopt.geometry.mesh.TriangleMesh`) measures how far they reach outside."""
     from ..geometry.mesh import TriangleMesh
 
     V, F = load_mesh(path, np.array(scale))
@@ -103,7 +105,12 @@ def payload_geometry(obj: dict, source=None, where: str = "") -> PayloadGeometry
         path = obj.get("mesh")
         if not isinstance(path, str) or not Path(path).is_file():
             raise ResultFileError(source, f"{where}mesh", f"mesh file not found: {path}")
-        dec = _decompose(str(Path(path).resolve()), tuple(_scale(obj, f"{where}scale", source)))
+        try:
+            dec = _decompose(str(Path(path).resolve()), tuple(_scale(obj, f"{where}scale", source)))
+        except GeometryError as exc:     # e.g. not watertight: named as the grasp file's key
+            raise ResultFileError(source, f"{where}mesh", f"{path}: {exc.problem}") from None
+        if not dec.pieces:
+            raise ResultFileError(source, f"{where}mesh", f"{path}: the mesh encloses no volume")
         total = sum(dec.volumes) or 1.0
         geoms = [GeomSpec("MESH", vertices=v, mass=mass * max(vol, 1e-12 * total) / total)
                  for v, vol in zip(dec.pieces, dec.volumes)]

@@ -64,15 +64,18 @@ def hold_stats(validate_file: str | Path) -> HoldStats:
     for n, entry in enumerate(files):
         where = f"files[{n}]"
         try:
-            grasps = read_grasps(entry["file"])
-            records = entry["records"]
+            named, records = Path(entry["file"]), entry["records"]
         except (KeyError, TypeError):
             raise ResultFileError(path, where, "needs 'file' and 'records'") from None
+        # as cxopt validate was given it: from where it ran, else from the validate file's folder
+        grasps = read_grasps(named if named.is_absolute() or named.is_file() else path.parent / named)
         best: dict[str, tuple[float, bool]] = {}
-        for r in records:
-            i = r.get("index")
+        for k, r in enumerate(records):
+            i = r.get("index") if isinstance(r, dict) else None
             if not isinstance(i, int) or not 0 <= i < len(grasps):
-                raise ResultFileError(path, f"{where}.records", f"index {i!r} is not a grasp of {entry['file']}")
+                raise ResultFileError(path, f"{where}.records[{k}]", f"index {i!r} is not a grasp of {entry['file']}")
+            if not isinstance(r.get("passed"), bool):
+                raise ResultFileError(path, f"{where}.records[{k}].passed", "missing (true or false)")
             g = grasps[i]
             q = float(g.quality.get("value", np.nan))
             (out.q_held if r["passed"] else out.q_dropped).append(q)

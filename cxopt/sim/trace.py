@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..batch.skip import skipped_lines
 from ..errors import CxoptError
 from ..grasp import Grasp, read_grasps
 from .hold import push, settle
@@ -119,6 +120,11 @@ def main(argv=None) -> int:
         grasps = read_grasps(a.file)
         if not 0 <= a.index < len(grasps):
             print(f"cxopt: {a.file}: no grasp {a.index} (the file has {len(grasps)})", file=sys.stderr)
+            return 2
+        skip = skipped_lines(a.file)      # a batch file's task-error placeholder: no grasp to push
+        if a.index in skip:
+            print(f"cxopt: {a.file}: grasp {a.index} is a batch task's {skip[a.index]} line, not a grasp",
+                  file=sys.stderr)
             return 2
         trace = trace_push(grasps[a.index], a.direction, times, source=a.file)
     except CxoptError as e:   # a bad file, a missing URDF link, no MuJoCo
