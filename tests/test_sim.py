@@ -76,7 +76,8 @@ def test_open_hand_with_payload_away_fails(allegro, good):
     g.contacts = []
     r = hold_test(g)
     assert not r.passed and r.status == "dropped" and r.squeeze_contacts == 0
-    assert all(d.displacement > 1.0 for d in r.directions)     # free flight: ½·10 m/s²·(2 s)² = 20 m
+    far = [d.displacement > 1.0 for d in r.directions]         # free flight: ½·10 m/s²·(2 s)² = 20 m,
+    assert sum(far) == 5 and all(d.displacement > 0.05 for d in r.directions)   # but −x hits the hand
 
 
 def test_deep_penetration_is_rejected(good):
@@ -252,6 +253,20 @@ def test_convex_pieces_of_a_peanut(tmp_path):
         worst = max(worst, float(mesh.sd(pts).max()))
     assert worst < 3e-4
     assert convex_pieces(V, F, mesh.sd, max_pieces=1).deviation > 3e-3   # one hull bridges the waist
+
+
+def test_contact_settings_are_dexgraspbenchs(good):
+    """impratio 10, two no-slip iterations and stiff hand contacts, as DexGraspBench's model."""
+    sm = build_model(good)
+    m = sm.model
+    assert m.opt.impratio == 10.0 and m.opt.noslip_iterations == 2
+    hand = np.array(sm.hand_geoms)
+    np.testing.assert_allclose(m.geom_solref[hand, :2], [[0.005, 1.0]] * len(hand))
+    np.testing.assert_allclose(m.geom_solimp[hand, :3], [[0.5, 0.99, 0.0001]] * len(hand))
+    p = params_with(["hand_solref=0.01,1", "noslip_iterations=0"])
+    assert p.hand_solref == (0.01, 1.0) and p.noslip_iterations == 0
+    with pytest.raises(InputError, match="2 comma-separated"):
+        params_with(["hand_solref=0.01"])
 
 
 def test_urdf_joint_friction_is_replaced(good):

@@ -69,8 +69,10 @@ def summarize(records: list[dict]) -> dict:
 
 
 def params_with(overrides: list[str], source: str = "--set") -> HoldParams:
-    """:class:`HoldParams` with ``KEY=VALUE`` overrides (numbers, or true/false for flags)."""
+    """:class:`HoldParams` with ``KEY=VALUE`` overrides (numbers, true/false for flags,
+    comma-separated numbers for the contact softness, e.g. ``hand_solref=0.01,1``)."""
     kinds = {f.name: f.type for f in fields(HoldParams)}
+    defaults = HoldParams()
     values = {}
     for item in overrides:
         key, sep, text = item.partition("=")
@@ -85,10 +87,15 @@ def params_with(overrides: list[str], source: str = "--set") -> HoldParams:
                 values[key] = text.lower() in ("true", "1")
             elif kind in (int, "int"):
                 values[key] = int(text)
+            elif isinstance(getattr(defaults, key), tuple):
+                values[key] = tuple(float(t) for t in text.split(","))
+                if len(values[key]) != len(getattr(defaults, key)):
+                    raise InputError(source, key, f"needs {len(getattr(defaults, key))} comma-separated numbers")
             else:
                 values[key] = float(text)
         except ValueError:
             raise InputError(source, key, f"bad value {text!r}") from None
-        if not isinstance(values[key], bool) and not (math.isfinite(values[key]) and values[key] >= 0):
+        numbers = values[key] if isinstance(values[key], tuple) else (values[key],)
+        if not isinstance(values[key], bool) and not all(math.isfinite(v) and v >= 0 for v in numbers):
             raise InputError(source, key, "must be a finite number >= 0")
     return HoldParams(**values)

@@ -138,6 +138,8 @@ def build_model(grasp: Grasp, params: HoldParams = HoldParams(), source=None) ->
     opt.gravity = [0.0, 0.0, -9.81] if params.gravity else [0.0, 0.0, 0.0]
     opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    opt.impratio = params.impratio
+    opt.noslip_iterations = params.noslip_iterations
     friction = [grasp.friction, params.torsional_friction, params.rolling_friction]
     # hand: contype 1 / conaffinity 2 (no hand–hand contact unless asked); payload: 2 / 3
     hand_aff = 3 if params.hand_self_collision else 2
@@ -145,6 +147,8 @@ def build_model(grasp: Grasp, params: HoldParams = HoldParams(), source=None) ->
         g.friction = friction
         g.condim = params.condim
         g.contype, g.conaffinity = 1, hand_aff
+        g.solref[:2] = params.hand_solref
+        g.solimp[:3] = params.hand_solimp
     joints = []
     for j in spec.joints:
         if j.type not in (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE):

@@ -1,7 +1,10 @@
 """Every parameter of the physics hold test, in one documented place.
 
 The defaults follow DexGraspBench / BODex (MuJoCo, hand root fixed, joints position-controlled,
-payload free, six external-force directions) with their main branch's hand gain (kp = 5).
+payload free, six external-force directions) with their main branch's hand gain (kp = 5) and
+contact settings (elliptic cones, impratio 10, 2 no-slip iterations, the hand geoms' solref and
+solimp; since 2026-12-22). The step is 1 ms, not their 4 ms (with ``armature``, for the stiff
+servos), and no joint has dry friction.
 """
 
 from __future__ import annotations
@@ -15,6 +18,11 @@ class HoldParams:
 
     Simulation
         timestep: MuJoCo step [s]; integrator ``implicitfast``, elliptic friction cones.
+        impratio: MuJoCo's ratio of frictional to normal constraint impedance (DexGraspBench's 10;
+            MuJoCo's default 1 lets a held payload creep through its soft friction).
+        noslip_iterations: iterations of MuJoCo's no-slip solver per step (DexGraspBench's 2).
+        hand_solref, hand_solimp: MuJoCo contact softness of the hand's geoms (DexGraspBench's,
+            from the Shadow Hand model: stiffer contacts, less penetration).
         gravity: apply gravity during the test. Off by default as in DexGraspBench: each of the
             six external forces stands for the payload's weight in one direction.
         torsional_friction: MuJoCo's torsional coefficient of every contact (condim 4) [m].
@@ -51,6 +59,10 @@ class HoldParams:
     """
 
     timestep: float = 0.001
+    impratio: float = 10.0
+    noslip_iterations: int = 2
+    hand_solref: tuple[float, float] = (0.005, 1.0)
+    hand_solimp: tuple[float, float, float] = (0.5, 0.99, 0.0001)
     gravity: bool = False
     torsional_friction: float = 0.02
     rolling_friction: float = 0.0001
