@@ -19,6 +19,16 @@ def _reason(exc: OSError) -> str:
     return exc.strerror or str(exc)
 
 
+def _probe(folder: Path, flag: str, shown: Path, where: str) -> None:
+    """A file can be created in ``folder`` (the only reliable test: as root, ``os.access`` says
+    yes to /proc); InputError naming ``flag`` else."""
+    try:
+        with tempfile.TemporaryFile(dir=folder, prefix=".cxopt-probe-"):
+            pass
+    except OSError as exc:
+        raise InputError(shown, flag, f"cannot write {where} ({_reason(exc)})") from None
+
+
 def _existing_ancestor(path: Path, flag: str, shown: Path) -> Path:
     """The nearest existing ancestor of ``path``, which must be a writable folder."""
     parent = path.parent
@@ -28,11 +38,7 @@ def _existing_ancestor(path: Path, flag: str, shown: Path) -> Path:
         parent = parent.parent
     if not parent.is_dir():
         raise InputError(shown, flag, f"cannot write: {parent} is a file, not a folder")
-    try:                       # the only reliable test (as root, os.access says yes to /proc)
-        with tempfile.TemporaryFile(dir=parent, prefix=".cxopt-probe-"):
-            pass
-    except OSError as exc:
-        raise InputError(shown, flag, f"cannot write in {parent} ({_reason(exc)})") from None
+    _probe(parent, flag, shown, f"in {parent}")
     return parent
 
 
@@ -67,11 +73,7 @@ def check_folder(path: str | Path, flag: str) -> Path:
     if path.exists() and not path.is_dir():
         raise InputError(path, flag, "is a file, not a folder")
     if path.is_dir():
-        try:
-            with tempfile.TemporaryFile(dir=path, prefix=".cxopt-probe-"):
-                pass
-        except OSError as exc:
-            raise InputError(path, flag, f"cannot write in it ({_reason(exc)})") from None
+        _probe(path, flag, path, "in it")
         return path
     _existing_ancestor(path, flag, path)
     return path

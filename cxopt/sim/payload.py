@@ -67,8 +67,8 @@ def _decompose(path: str, scale: tuple[float, float, float]) -> Decomposition:
     mesh: :class:`~cxopt.geometry.mesh.TriangleMesh`) measures how far they reach outside."""
     from ..geometry.mesh import TriangleMesh
 
-    V, F = load_mesh(path, np.array(scale))
-    return convex_pieces(V, F, TriangleMesh(path, list(scale)).sd)
+    mesh = TriangleMesh(path, list(scale))          # read once: its triangles and its distance
+    return convex_pieces(mesh.vertices, mesh.faces, mesh.sd)
 
 
 def load_mesh(path: str | Path, scale: np.ndarray | float = 1.0, source=None, key: str = "mesh"
