@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -20,28 +19,12 @@ from ..errors import InputError
 from .contacts import contact_set
 from .ipopt_check import raise_for_options
 from .result import CONSTANT_INFEASIBLE, NO_CONTACTS, PHASE1_OPTIONS, ContactResult, NLPResult
+from .setting import Setting, contact_setting, full_start, with_offsets
 from .surrogate import certified_q1, sigma_value
 
 __all__ = ["CONSTANT_INFEASIBLE", "NLP", "NO_CONTACTS", "ContactResult", "NLPResult", "contact_set"]
 
 INF = np.inf
-
-
-# ---------------------------------------------------------------------------------------------
-@dataclass
-class _Setting:
-    """Bounds and parameters of one contact configuration of a compiled programme.
-
-    binding: per slot, the candidate index it carries (None: unused slot)."""
-
-    lbx: np.ndarray
-    ubx: np.ndarray
-    lbg: np.ndarray
-    ubg: np.ndarray
-    p: np.ndarray
-    binding: list
-    free: bool
-    infeasible: str | None
 
 
 class NLP:
@@ -142,7 +125,7 @@ class NLP:
                          f"{', penalised' if b.penalised else ''}")
         return "\n".join(lines)
 
-    # ------------------------------------------------------------------ starting points
+    # ------------------------------------------------------------------ starting points, bounds
     def start_vector(self, x0) -> np.ndarray:
         """Configuration variables, shape=(n,), from a Configuration, (q, poses), a CX-space
         vector (:class:`~cxopt.cxspace.CXSpace` coordinates), an NLP ``x`` or an NLPResult."""
@@ -178,105 +161,19 @@ class NLP:
                 out[k] = (np.asarray(t, float) if var.kind == "position" else quat / np.linalg.norm(quat))[var.index]
         return out
 
-    def _full_start(self, x: np.ndarray, st: _Setting) -> np.ndarray:
-        """Decision vector from configuration ``x``: s = 0, w = 0, each used slot pushing along
-        its contact's inward normal with an equal share of the unit total normal force."""
-        lay = self.layout
-        z = np.zeros(lay.n)
-        xg = lay.groups["x"].cols
-        z[xg.start:xg.stop] = x
-        normals = np.array(self.compiled.geometry(x)[1])
-        sur = self.problem.surrogate
-        f0 = lay.groups["f"].cols.start
-        for j in range(len(self.instance.payloads)):
-            used = [k for k, c in enumerate(st.binding) if c is not None and sur.slots[k].payload == j]
-            for k in used:
-                sl = sur.forces_of(k)
-                z[f0 + sl.start:f0 + sl.stop] = np.tile(-normals[:, st.binding[k]] / len(used), 2 * sur.d)
-        return z
-
     # ------------------------------------------------------------------ bounds per contact set
-    def _setting(self, active: frozenset, free: bool) -> _Setting:
-        """Bounds and parameters for contact set ``active`` (``free``: the solver chooses)."""
+    def _full_start(self, x: np.ndarray, st: Setting) -> np.ndarray:
+        return full_start(self, x, st)
+
+    def _setting(self, active: frozenset, free: bool) -> Setting:
+        """The bounds and parameters of contact set ``active`` (:func:`contact_setting`), cached."""
         key = (active, free)
-        if key in self._settings:
-            return self._settings[key]
-        pb = self.problem
-        lay, sur = pb.layout, pb.surrogate
-        lbx, ubx, lbg, ubg = lay.default_bounds()
-        p = np.zeros(pb.p.numel())
-        blocks = lay.blocks
-        index = {c: i for i, c in enumerate(pb.candidates)}
-        binding: list = [None] * len(sur.slots)
-        if sur.bound:
-            for j in range(len(self.instance.payloads)):
-                mine = sorted(index[c] for c in active if c[1] == j)
-                slots = [k for k, c in enumerate(sur.slots) if c.payload == j]
-                local = [i for i, c in enumerate(pb.candidates) if c[1] == j]
-                for k, i in zip(slots, mine):
-                    binding[k] = i
-                    off = pb.params["selection"].start + sum(c.selection.numel() for c in sur.slots[:k])
-                    p[off + local.index(i)] = 1.0
-        else:
-            # candidates frozen away from the payload (a constant distance row) never touch
-            by_row = {(c.block, c.label): c.value for c in lay.constants}
-            tol = self.instance.thresholds.contact_tolerance
-            far = {cand for cand, where in pb.payload_rows.items() if by_row.get(where, -INF) > tol}
-            for k, c in enumerate(sur.slots):
-                cand = pb.candidates[c.candidate]
-                binding[k] = c.candidate if ((free and cand not in far) or cand in active) else None
-        f0 = lay.groups["f"].cols.start
-        d = sur.d
-        for k, c in enumerate(binding):
-            if c is None:
-                continue
-            sl = sur.forces_of(k)
-            fmax = 2.0 * math.sqrt(1.0 + self.instance.friction ** 2)  # loose: |f| ≤ √(1+μ²) holds anyway
-            lbx[f0 + sl.start:f0 + sl.stop], ubx[f0 + sl.start:f0 + sl.stop] = -fmax, fmax
-            name = sur.slots[k].name
-            cone = "cone_relaxed" if free else "cone"
-            if cone in blocks:
-                for r in range(2 * d):
-                    _set(blocks[cone], f"{name}|{r}", ubg, 0.0)
-            if free:
-                if "complementarity" in blocks:
-                    _set(blocks["complementarity"], name, ubg, self.formulation.smoothing.complementarity)
-                continue
-            if "singular" in blocks:
-                _set(blocks["singular"], name, lbg, 0.0)
-            p[pb.params["barrier"].start + k] = 1.0
-            where = pb.payload_rows.get(pb.candidates[c])
-            if where is not None and where[0] in blocks:
-                _set(blocks[where[0]], where[1], ubg, 0.0)
-        from .build import weight_vector
+        if key not in self._settings:
+            self._settings[key] = contact_setting(self, active, free)
+        return self._settings[key]
 
-        wr = pb.params["weights"]
-        p[wr.start:wr.stop] = weight_vector(self.formulation.weights)
-        if "quality" in blocks and self.formulation.quality == "constraint":
-            b = blocks["quality"]
-            lbg[b.rows.start:b.rows.stop] = max(self.instance.thresholds.q_min, self.formulation.quality_floor)
-        st = _Setting(lbx, ubx, lbg, ubg, p, binding, free, self._constant_violation(active, free))
-        if self.formulation.quality != "off" and not free:
-            missing = [pl.name for j, pl in enumerate(self.instance.payloads) if not any(c[1] == j for c in active)]
-            if missing:
-                st.infeasible = f"no active contact on payload {missing[0]}"
-        self._settings[key] = st
-        return st
-
-    def _constant_violation(self, active: frozenset, free: bool) -> str | None:
-        """Why the problem is infeasible before any iteration (a violated constant row)."""
-        tol = 1e-9
-        contact_tol = self.instance.thresholds.contact_tolerance
-        by_row = {where: cand for cand, where in self.problem.payload_rows.items()}
-        for c in self.layout.constants:
-            cand = by_row.get((c.block, c.label))
-            if cand is not None and cand in active and not free:
-                if abs(c.value) > contact_tol:
-                    return f"{c.block} {c.label}: active contact at constant distance {c.value:.4g} m"
-                continue
-            if c.value < c.lb - tol or c.value > c.ub + tol:
-                return f"{c.block} {c.label}: constant value {c.value:.4g} outside [{c.lb:g}, {c.ub:g}]"
-        return None
+    def _offset(self, st: Setting, offsets: dict | None) -> Setting:
+        return with_offsets(self, st, offsets)
 
     # ------------------------------------------------------------------ solve
     def solve(self, x0, options: dict | None = None, contacts=None, x_ref=None,
@@ -323,7 +220,7 @@ class NLP:
             res = self._retry(res, st, options, first.x, first.z, ref, t0, phases)
         return res
 
-    def _retry(self, res: NLPResult, st: _Setting, options, x, z0, ref, t0, phases) -> NLPResult:
+    def _retry(self, res: NLPResult, st: Setting, options, x, z0, ref, t0, phases) -> NLPResult:
         """One retry from the same start with the formulation's ``ipopt_retry`` options (with
         ``ipopt_retry_mesh`` over them when :attr:`reads_mesh`) when a fixed-contact solve
         failed in Ipopt (not for statuses decided before Ipopt ran)."""
@@ -332,18 +229,6 @@ class NLP:
             return res
         phases[-1]["phase"] = "fixed (first try)"
         return self._run(self._solver({**retry, **(options or {})}), x, z0, ref, st, t0, phases)
-
-    def _offset(self, st: _Setting, offsets: dict | None) -> _Setting:
-        """``st`` with the distance row of each (link, payload) in ``offsets`` shifted by −δ."""
-        if not offsets:
-            return st
-        lbg, ubg = st.lbg.copy(), st.ubg.copy()
-        for (link, payload), delta in offsets.items():
-            row = self.payload_row(link, payload)
-            if row is not None:
-                lbg[row] -= float(delta)
-                ubg[row] -= float(delta)   # ∞ stays ∞
-        return _Setting(st.lbx, st.ubx, lbg, ubg, st.p, st.binding, st.free, st.infeasible)
 
     def payload_row(self, link: str, payload: str) -> int | None:
         """Row of the smooth distance of ``link`` to payload ``payload`` (by name); None when
@@ -386,7 +271,7 @@ class NLP:
         x = self.start_vector(x0)
         st = self._setting(active, False)
         lay = self.layout
-        fixed = _Setting(st.lbx.copy(), st.ubx.copy(), st.lbg.copy(), st.ubg.copy(), st.p.copy(), st.binding,
+        fixed = Setting(st.lbx.copy(), st.ubx.copy(), st.lbg.copy(), st.ubg.copy(), st.p.copy(), st.binding,
                          False, st.infeasible)
         xg = lay.groups["x"].cols
         fixed.lbx[xg.start:xg.stop] = fixed.ubx[xg.start:xg.stop] = x
@@ -429,7 +314,7 @@ class NLP:
             raise_for_options(opts, self.formulation)    # a bad option: which one, in which file
             raise
 
-    def _run(self, solver, x, z0, ref, st: _Setting, t0, phases) -> NLPResult:
+    def _run(self, solver, x, z0, ref, st: Setting, t0, phases) -> NLPResult:
         t_run = time.perf_counter()
         phase = "complementarity" if st.free else "fixed"
         z = self._full_start(x, st) if z0 is None else np.array(z0, float)
@@ -448,7 +333,7 @@ class NLP:
                             str(stats.get("return_status", "")), float(sol["f"]), st, dict(stats), phases,
                             np.array(sol["g"]).reshape(-1), t0)
 
-    def _result(self, z, success, status, obj, st: _Setting, stats, phases, g, t0) -> NLPResult:
+    def _result(self, z, success, status, obj, st: Setting, stats, phases, g, t0) -> NLPResult:
         pb = self.problem
         lay, sur, inst = pb.layout, pb.surrogate, self.instance
         names = [p.name for p in inst.payloads]
@@ -491,7 +376,7 @@ class NLP:
                 out[(link, names[j])] = float(g[row])
         return out
 
-    def _contacts(self, z, x, st: _Setting) -> list[ContactResult]:
+    def _contacts(self, z, x, st: Setting) -> list[ContactResult]:
         """The contacts carried by used slots; when the solver chooses, only those within the
         contact tolerance that carry ≥ 1e-3 of the total normal force on average."""
         pb = self.problem
@@ -513,11 +398,3 @@ class NLP:
             lk, j = pb.candidates[i]
             out.append(ContactResult(lk, names[j], pts[:, i].copy(), nrm[:, i].copy(), d, phi))
         return out
-
-
-def _set(block, label: str, target: np.ndarray, value: float) -> None:
-    """target[row of ``label`` in ``block``] = value (rows left out as constants are skipped)."""
-    try:
-        target[block.row(label)] = value
-    except ValueError:
-        pass
