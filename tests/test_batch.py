@@ -1,11 +1,13 @@
-"""cxopt batch: resume after SIGKILL, failed tasks run again once per run, identical grasps on
-every executor, failures recorded, Ctrl-C while preparing."""
+"""cxopt batch: resume after SIGKILL, failed tasks run again once per run, tasks keyed by content
+(an edited instance or formulation file runs again), identical grasps on every executor, failures
+recorded, Ctrl-C while preparing."""
 
 from __future__ import annotations
 
 import json
 import multiprocessing as mp
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -15,7 +17,9 @@ from pathlib import Path
 
 import pytest
 
+import cxopt.batch
 from cxopt.batch import faults, make_executor, pool, run_batch
+from cxopt.batch.digest import content_digest
 from cxopt.batch.prepare import Forked, prepare
 from cxopt.batch.sink import Sink, latest, read_lines
 from cxopt.batch.skip import SUPERSEDED, TASK_ERROR, skipped_lines
@@ -26,6 +30,8 @@ from cxopt.batch.work import (failure_line, install_starts, instance_of, known_s
 from cxopt.cli import main
 from cxopt.errors import InputError
 from cxopt.grasp import read_grasps
+from cxopt.instance import load_instance, resolve_instance_path
+from cxopt.nlp.formulation import load_formulation, resolve_formulation_path
 from cxopt.pipeline import Pipeline
 
 INSTANCE = "paper_utah_mit_sphere"
@@ -50,8 +56,10 @@ def keys_of(path: Path) -> list[tuple]:
 
 # ------------------------------------------------------------------------------ machinery
 def test_tasks_have_unique_keys():
-    tasks = make_tasks({"a": "a.toml", "b": "b"}, "optimal", 3, 7)
-    assert len({t.key for t in tasks}) == 6 and tasks[4].key == ("b", "optimal", 3, 7, 1)
+    tasks = make_tasks({"a": "a.toml", "b": "b"}, "optimal", 3, 7, {"b": "d1"})
+    assert len({t.key for t in tasks}) == 6 and tasks[4].key == ("b", "optimal", 3, 7, "d1", 1)
+    assert tasks[0].fields() == {"instance": "a", "formulation": "optimal", "starts": 3, "seed": 7, "digest": "",
+                                 "index": 0}
 
 
 def test_sink_cuts_a_torn_last_line_and_locks(tmp_path):
@@ -59,7 +67,7 @@ def test_sink_cuts_a_torn_last_line_and_locks(tmp_path):
     good = [{"task": {"instance": "x", "formulation": "f", "starts": 2, "seed": 0, "index": i}} for i in range(2)]
     path.write_text("".join(json.dumps(d) + "\n" for d in good) + '{"task": {"inst')
     with Sink(path) as sink:
-        assert sink.done == {("x", "f", 2, 0, 0), ("x", "f", 2, 0, 1)}
+        assert sink.done == {("x", "f", 2, 0, None, 0), ("x", "f", 2, 0, None, 1)}     # lines without a digest
         with pytest.raises(InputError, match="another batch"):
             Sink(path).__enter__()
         sink.write({"task": {"instance": "x", "formulation": "f", "starts": 3, "seed": 0, "index": 0}})
@@ -187,6 +195,111 @@ def test_skipped_lines_are_task_errors_and_superseded_lines(tmp_path):
     plain = tmp_path / "g.jsonl"                                 # a grasp file without task sections
     plain.write_text("".join(json.dumps({k: v for k, v in d.items() if k != "task"}) + "\n" for d in lines))
     assert skipped_lines(plain) == {} and skipped_lines(tmp_path / "g.json") == {}
+
+
+# ------------------------------------------------------------------------------ content digest
+def copy_instance(name: str, folder: Path) -> Path:
+    """The shipped instance ``name`` (and its meshes folder) copied into ``folder``."""
+    src = resolve_instance_path(name)
+    folder.mkdir(parents=True)
+    if (src.parent / "meshes").is_dir():
+        shutil.copytree(src.parent / "meshes", folder / "meshes")
+    return Path(shutil.copy(src, folder / src.name))
+
+
+def edit(path: Path, old: str, new: str) -> None:
+    text = path.read_text()
+    assert old in text
+    path.write_text(text.replace(old, new, 1))
+
+
+def test_the_digest_does_not_depend_on_the_checkout(tmp_path):
+    """The same content in two folders (a clone elsewhere) has the shipped files' digest, in
+    another process too (no hash randomisation, no path); comments do not count, settings do."""
+    form = load_formulation("optimal")
+    for name in (INSTANCE, "allegro_mesh"):
+        shipped = content_digest(load_instance(name), form)
+        copies = [content_digest(load_instance(copy_instance(name, tmp_path / d / name)), form) for d in "ab"]
+        assert copies == [shipped, shipped] and len(shipped) == 12
+    f = Path(shutil.copy(resolve_formulation_path("optimal"), tmp_path / "f.toml"))
+    inst = load_instance(INSTANCE)
+    assert content_digest(inst, load_formulation(f)) == content_digest(inst, form)
+    code = (f"from cxopt.batch.digest import content_digest as d; from cxopt.instance import load_instance as i; "
+            f"from cxopt.nlp.formulation import load_formulation as f; print(d(i({INSTANCE!r}), f('optimal')))")
+    other = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                           env={**os.environ, "PYTHONHASHSEED": "123"}, cwd=tmp_path)
+    assert other.stdout.strip() == content_digest(inst, form), other.stderr
+    edit(f, "# The optimal grasp", "# A comment: not content\n# The optimal grasp")
+    assert content_digest(inst, load_formulation(f)) == content_digest(inst, form)
+    edit(f, "force = 1e-3", "force = 2e-3")
+    assert content_digest(inst, load_formulation(f)) != content_digest(inst, form)
+    mesh = tmp_path / "a" / "allegro_mesh"
+    before = content_digest(load_instance(mesh / "allegro_mesh.toml"), form)
+    with open(mesh / "meshes" / "peanut.obj", "a") as fh:
+        fh.write("# edited\n")
+    assert content_digest(load_instance(mesh / "allegro_mesh.toml"), form) != before
+
+
+def fake_run(out: Path, instance: str = INSTANCE, formulation: str = "optimal"):
+    return run_batch([instance], 3, out, formulation=formulation, executor="serial", progress=False, fn=fake_task)
+
+
+def test_an_edited_formulation_file_runs_every_task_again(tmp_path):
+    out, form = tmp_path / "b.jsonl", Path(shutil.copy(resolve_formulation_path("optimal"), tmp_path / "f.toml"))
+    first = fake_run(out, formulation=str(form))
+    assert (first.ran, first.skipped, first.stale) == (3, 0, 0)
+    same = fake_run(out, formulation=str(form))                       # unchanged: nothing to do
+    assert (same.ran, same.skipped, same.stale) == (0, 3, 0)
+    edit(form, "quality = 1.0", "quality = 2.0")                       # a weight, edited in place
+    again = fake_run(out, formulation=str(form))
+    assert (again.ran, again.skipped, again.stale) == (3, 0, 3)
+    assert [s["attempts"] for s in again.instances] == [3]             # this content's lines only
+    assert again.instances[0]["digest"] != first.instances[0]["digest"]
+    assert [s["attempts"] for s in summarise(read_lines(out))] == [3, 3]   # the file: both contents
+    assert skipped_lines(out) == {}                                    # no line supersedes another
+    assert fake_run(out, formulation=str(form)).ran == 0
+
+
+def test_an_edited_instance_file_runs_every_task_again(tmp_path):
+    out, inst = tmp_path / "b.jsonl", copy_instance(INSTANCE, tmp_path / "i")
+    assert fake_run(out, str(inst)).ran == 3
+    edit(inst, "friction = 0.5", "friction = 0.8")
+    again = fake_run(out, str(inst))
+    assert (again.ran, again.skipped, again.stale) == (3, 0, 3)
+    assert fake_run(out, str(inst)).skipped == 3
+
+
+def test_lines_without_a_digest_are_run_again_and_still_read(tmp_path):
+    """Lines of a version before digests match no task (run again, counted as stale); every
+    reader still takes them."""
+    out = tmp_path / "b.jsonl"
+    fake_run(out)
+    old = read_lines(out)
+    for ln in old:
+        del ln["task"]["digest"]
+    out.write_text("".join(json.dumps(d) + "\n" for d in old))
+    (s,) = summarise(read_lines(out))
+    assert s["digest"] is None and s["attempts"] == 3
+    r = fake_run(out)
+    assert (r.ran, r.skipped, r.stale) == (3, 0, 3) and [s["attempts"] for s in r.instances] == [3]
+    assert [s["digest"] for s in summarise(read_lines(out))] == [None, r.instances[0]["digest"]]
+    assert skipped_lines(out) == {} and len(read_grasps(out)) == 6
+    assert fake_run(out).stale == 3 and fake_run(out).ran == 0
+
+
+def test_cli_says_how_many_earlier_lines_it_did_not_reuse(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(cxopt.batch, "run_batch", partial(run_batch, fn=fake_task))
+    out, form = tmp_path / "b.jsonl", Path(shutil.copy(resolve_formulation_path("optimal"), tmp_path / "f.toml"))
+    argv = ["batch", INSTANCE, "--starts", "3", "-f", str(form), "--executor", "serial", "--out", str(out),
+            "--no-progress"]
+    assert main(argv) == 0 and main(argv) == 0
+    assert capsys.readouterr().err == ""
+    edit(form, "max_iter = 100", "max_iter = 120")                     # an Ipopt option
+    assert main(argv) == 0
+    captured = capsys.readouterr()
+    assert captured.err.strip() == (f"cxopt batch: 3 earlier task lines in {out} not reused: other "
+                                    "instance/formulation content, or written before content digests")
+    assert "0 already in" in captured.out
 
 
 def _ready_then_sleep(ready) -> None:

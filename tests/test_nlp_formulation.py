@@ -62,6 +62,16 @@ def test_weights_do_not_change_the_compiled_key():
     assert dataclasses.replace(base, self_collision="off").key != base.key
 
 
+def test_the_settings_key_has_every_setting_and_no_label():
+    base = load_formulation("optimal")
+    for changed in (dataclasses.replace(base, weights=dataclasses.replace(base.weights, force=0.5)),
+                    dataclasses.replace(base, ipopt={**base.ipopt, "tol": 1e-4}),
+                    dataclasses.replace(base, quality_floor=0.02), dataclasses.replace(base, self_collision="off")):
+        assert changed.settings_key != base.settings_key
+    labels = dataclasses.replace(base, name="other", description="", path=None)
+    assert labels.settings_key == base.settings_key
+
+
 def test_retry_options(tmp_path):
     assert load_formulation("optimal").ipopt_retry["mu_strategy"] == "monotone"
     path = tmp_path / "noretry.toml"

@@ -3,14 +3,18 @@
     report = run_batch(["paper_utah_mit_sphere"], starts=32, out="grasps.jsonl", executor="process")
     report.instances      # per-instance summaries (cxopt.batch.summary)
 
-Tasks already done in ``out`` (same key) are skipped; each finished task is appended as one
-whole line, failures included, so a batch stopped at any moment finishes when run again. A task
-whose last line is a failure (error, timeout, crash: its cause may have been fixed since) is run
-again, once per run (``retry_failed=False``: skipped too); its new line follows the old one, and
-every reader takes a task's last line (:func:`cxopt.batch.sink.latest`), so each task counts
-once. A solved attempt that fails verification is done, never run again. Before the workers take
-tasks, this process prepares the first instance's warm starts (and, for workers
-forked from it, its compiled NLP): :mod:`cxopt.batch.prepare`.
+Tasks already done in ``out`` (same key: the same names and content digest,
+:mod:`cxopt.batch.tasks`) are skipped. Lines of the same tasks by name but of another digest (an
+instance or formulation file edited since, or lines of an older cxopt, without a digest) are not
+reused: those tasks run again, and :attr:`BatchReport.stale` counts them. Each finished task is
+appended as one whole line, failures included, so a batch stopped at any moment finishes when
+run again. A task whose last line is a failure (error, timeout, crash: its cause may have been
+fixed since) is run again, once per run (``retry_failed=False``: skipped too); its new line
+follows the old one, and every reader takes a task's last line
+(:func:`cxopt.batch.sink.latest`), so each task counts once. A solved attempt that fails
+verification is done, never run again. Before the workers take tasks, this process prepares the
+first instance's warm starts (and, for workers forked from it, its compiled NLP):
+:mod:`cxopt.batch.prepare`.
 """
 
 from __future__ import annotations
@@ -22,11 +26,12 @@ from pathlib import Path
 
 from ..errors import InputError
 from .executor import Failure, make_executor
+from .digest import content_digest
 from .prepare import prepare
 from .progress import Progress
 from .sink import Sink, latest, line_key
 from .summary import is_verified, summarise
-from .tasks import make_tasks
+from .tasks import make_tasks, without_digest
 from .work import failure_line, install_starts, run_task
 
 
@@ -36,7 +41,9 @@ class BatchReport:
     ``retried``: those of ``ran`` that had failed before), this run's ``wall_time`` [s] and rate,
     the largest worker memory seen [MiB] (None when no task ran), one summary per instance (the
     last line of each task of the batch in ``out``, earlier runs included), and ``prepare_time``
-    [s], the part of ``wall_time`` this process spent preparing the workers' warm starts and NLP."""
+    [s], the part of ``wall_time`` this process spent preparing the workers' warm starts and NLP;
+    ``stale``: tasks of this batch by name whose record in ``out`` is of another content digest
+    (not reused, not in the summaries)."""
 
     out: str
     executor: str
@@ -51,6 +58,7 @@ class BatchReport:
     instances: list[dict] = field(default_factory=list)
     prepare_time: float = 0.0
     retried: int = 0
+    stale: int = 0
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -70,6 +78,13 @@ def load_sources(sources: list[str]) -> dict[str, object]:
     return loaded
 
 
+def stale_records(lines: list[dict], keys: set[tuple]) -> int:
+    """How many task records (last lines) in ``lines`` have the key of one of ``keys`` but for
+    the digest: another one, or none (written before digests)."""
+    names = {without_digest(k) for k in keys}
+    return sum(1 for k in map(line_key, latest(lines)) if k not in keys and without_digest(k) in names)
+
+
 def run_batch(sources: list[str], starts: int, out: str | Path, *, formulation: str = "optimal", seed: int = 0,
               executor: str = "process", workers: int = 2, scheduler: str | None = None,
               time_limit: float | None = 600.0, progress: bool = True, retry_failed: bool = True,
@@ -78,8 +93,9 @@ def run_batch(sources: list[str], starts: int, out: str | Path, *, formulation: 
     from ..nlp.formulation import load_formulation
 
     instances = load_sources(list(dict.fromkeys(sources)))
-    load_formulation(formulation)                      # a bad formulation fails here, not per task
-    tasks = make_tasks({inst.name: src for src, inst in instances.items()}, formulation, starts, seed)
+    form = load_formulation(formulation)               # a bad formulation fails here, not per task
+    digests = {inst.name: content_digest(inst, form) for inst in instances.values()}
+    tasks = make_tasks({inst.name: src for src, inst in instances.items()}, formulation, starts, seed, digests)
     keys = {t.key for t in tasks}
     t0 = time.perf_counter()
     ran = failed = 0
@@ -87,6 +103,7 @@ def run_batch(sources: list[str], starts: int, out: str | Path, *, formulation: 
     with Sink(out) as sink:
         todo = [t for t in tasks if t.key not in sink.done and (retry_failed or t.key not in sink.failed)]
         retried = sum(t.key in sink.failed for t in todo)
+        stale = stale_records(sink.lines, keys)
         bar = Progress(len(tasks), len(tasks) - len(todo), enabled=progress)
         ex = make_executor(executor, workers, time_limit, scheduler, fn)
         t_prep = time.perf_counter()
@@ -111,4 +128,4 @@ def run_batch(sources: list[str], starts: int, out: str | Path, *, formulation: 
     wall = time.perf_counter() - t0
     return BatchReport(str(out), ex.name, getattr(ex, "workers", workers), len(tasks), len(tasks) - len(todo), ran,
                        failed, wall, ran / wall if wall > 0 else 0.0, max(rss) if rss else None, summarise(mine),
-                       prepare_time=t_prep, retried=retried)
+                       prepare_time=t_prep, retried=retried, stale=stale)

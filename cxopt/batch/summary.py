@@ -16,7 +16,7 @@ from __future__ import annotations
 from statistics import median
 
 from .sink import latest
-from .tasks import KEY_FIELDS
+from .tasks import GROUP_FIELDS, key_of
 
 
 def is_verified(line: dict) -> bool:
@@ -39,12 +39,12 @@ def contact_sets(lines: list[dict]) -> set[frozenset]:
 
 
 def instance_summary(lines: list[dict]) -> dict:
-    """Summary of the lines of one (instance, formulation, starts, seed)."""
-    first = lines[0]["task"]
+    """Summary of the lines of one (instance, formulation, starts, seed, digest)."""
+    group = key_of(lines[0]["task"])[:-1]
     distinct = distinct_lines(lines)
     qs = [float(ln["quality"]["value"]) for ln in distinct]
     task_time = float(sum(ln["task"]["wall_time"] for ln in lines))
-    return {**{k: first[k] for k in KEY_FIELDS if k != "index"},
+    return {**dict(zip(GROUP_FIELDS, group)),
             "measure": lines[0].get("quality", {}).get("measure"),
             "attempts": len(lines),
             "verified": sum(map(is_verified, lines)),
@@ -58,12 +58,12 @@ def instance_summary(lines: list[dict]) -> dict:
 
 
 def summarise(lines: list[dict]) -> list[dict]:
-    """One :func:`instance_summary` per (instance, formulation, starts, seed), in first-seen order,
-    of the last line of each task."""
+    """One :func:`instance_summary` per (instance, formulation, starts, seed, digest), in
+    first-seen order, of the last line of each task (lines without a digest, of older versions:
+    digest None)."""
     groups: dict[tuple, list[dict]] = {}
     for ln in latest(lines):
-        t = ln["task"]
-        groups.setdefault(tuple(t[k] for k in KEY_FIELDS if k != "index"), []).append(ln)
+        groups.setdefault(key_of(ln["task"])[:-1], []).append(ln)
     return [instance_summary(g) for g in groups.values()]
 
 

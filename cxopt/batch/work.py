@@ -1,11 +1,12 @@
 """What a worker does with a task, and the record of a task that failed.
 
 :func:`run_task` solves one start with a :class:`~cxopt.pipeline.Pipeline` kept in a
-per-process cache (one per instance source, formulation, K and seed; the instance is loaded once
-per process), so a worker builds the warm starts and the compiled NLP once, not per task. Warm
-starts handed over by :func:`install_starts` (computed once by the batch's main process, see
-:mod:`cxopt.batch.prepare`) are used instead of computing them: they are deterministic in
-(instance, K, seed).
+per-process cache (one per instance source, content digest, formulation, K and seed; the
+instance is loaded once per process and digest, so a file edited between two batches of one
+process is read again), so a worker builds the warm starts and the compiled NLP once, not per
+task. Warm starts handed over by :func:`install_starts` (computed once by the batch's main
+process, see :mod:`cxopt.batch.prepare`) are used instead of computing them: they are
+deterministic in (instance, K, seed).
 The line it returns is the attempt's grasp record (``Grasp.to_dict()``) plus a ``task``
 section: the key fields, ``status`` (``done``, or ``error`` / ``timeout`` / ``crashed`` for
 :func:`failure_line`), ``worker`` (host:pid), ``wall_time`` [s], ``finished`` (Unix time [s]),
@@ -28,7 +29,7 @@ from . import faults
 from .tasks import Task
 
 PIPELINE_CACHE_SIZE = 8
-_INSTANCES: dict[str, object] = {}
+_INSTANCES: dict[tuple, object] = {}
 _PIPELINES: OrderedDict[tuple, object] = OrderedDict()
 _STARTS: dict[tuple, list] = {}
 
@@ -42,25 +43,25 @@ def max_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def instance_of(source: str):
-    """The instance loaded from ``source``, once per process."""
+def instance_of(source: str, digest: str = ""):
+    """The instance loaded from ``source``, once per process and content ``digest``."""
     from ..instance import load_instance
 
-    if source not in _INSTANCES:
-        _INSTANCES[source] = load_instance(source)
-    return _INSTANCES[source]
+    if (source, digest) not in _INSTANCES:
+        _INSTANCES[(source, digest)] = load_instance(source)
+    return _INSTANCES[(source, digest)]
 
 
 def starts_key(task: Task) -> tuple:
-    """What a task's warm starts depend on: (source, K, seed)."""
-    return (task.source, task.starts, task.seed)
+    """What a task's warm starts depend on: (source, digest, K, seed)."""
+    return (task.source, task.digest, task.starts, task.seed)
 
 
 def warm_starts(task: Task) -> list:
     """The warm starts of the task's settings, computed here (a fresh pipeline, not cached)."""
     from ..pipeline import Pipeline
 
-    return Pipeline(instance_of(task.source), task.formulation, task.starts, task.seed).starts
+    return Pipeline(instance_of(task.source, task.digest), task.formulation, task.starts, task.seed).starts
 
 
 def install_starts(starts: dict[tuple, list]) -> None:
@@ -73,8 +74,8 @@ def known_starts(task: Task) -> list | None:
     """The task's warm starts if this process has them (installed, or in a cached pipeline)."""
     if starts_key(task) in _STARTS:
         return _STARTS[starts_key(task)]
-    for (source, _, k, seed), pipe in _PIPELINES.items():
-        if (source, k, seed) == starts_key(task):
+    for (source, digest, _, k, seed), pipe in _PIPELINES.items():
+        if (source, digest, k, seed) == starts_key(task):
             return pipe.starts
     return None
 
@@ -84,7 +85,7 @@ def new_pipeline(task: Task):
     if any (set as the value of its cached ``starts``)."""
     from ..pipeline import Pipeline
 
-    pipe = Pipeline(instance_of(task.source), task.formulation, task.starts, task.seed)
+    pipe = Pipeline(instance_of(task.source, task.digest), task.formulation, task.starts, task.seed)
     given = _STARTS.get(starts_key(task))
     if given is not None:
         pipe.__dict__["starts"] = given            # a cached_property reads its value from __dict__
@@ -94,7 +95,7 @@ def new_pipeline(task: Task):
 def pipeline_for(task: Task) -> tuple[object, float | None]:
     """The process's :class:`~cxopt.pipeline.Pipeline` for the task's settings (LRU cache), and
     the seconds spent creating it (instance, warm starts, NLP build) — None when it was cached."""
-    key = (task.source, task.formulation, task.starts, task.seed)
+    key = (task.source, task.digest, task.formulation, task.starts, task.seed)
     pipe = _PIPELINES.get(key)
     if pipe is not None:
         _PIPELINES.move_to_end(key)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import sys
 
 from ..errors import InputError
 from .outputs import check_file, write_text
@@ -18,7 +19,8 @@ def register(sub):
         description="Split the work into (instance, start) tasks, run them on an executor and append "
                     "each finished attempt (verified or failed, with its reasons) as one line of FILE. "
                     "Run again with the same arguments to finish a stopped batch: done tasks are skipped, "
-                    "tasks that failed (error, timeout, crash) are run once more.")
+                    "tasks that failed (error, timeout, crash) are run once more. Tasks are keyed by the "
+                    "instance and formulation content too: after editing either file, its tasks run again.")
     p.add_argument("instances", nargs="+", metavar="INSTANCE", help="shipped instance names or .toml paths")
     p.add_argument("--starts", "-k", required=True, metavar="K", help="warm starts per instance")
     p.add_argument("--formulation", "-f", default="optimal", help="NLP formulation (default: optimal)")
@@ -80,11 +82,19 @@ def format_report(r) -> str:
             + format_summary(r.instances))
 
 
+def stale_note(r) -> str:
+    """One line: how many earlier task lines of this batch's tasks were of other content."""
+    return (f"cxopt batch: {r.stale} earlier task line{'s' * (r.stale != 1)} in {r.out} not reused: "
+            "other instance/formulation content, or written before content digests")
+
+
 def run(args) -> int:
     from ..batch import run_batch
 
     kwargs = parse(args)
     report = run_batch(**kwargs)
+    if report.stale:
+        print(stale_note(report), file=sys.stderr)
     d = report.to_dict()
     if args.summary:
         write_text(args.summary, json.dumps(d, indent=1) + "\n", "--summary")

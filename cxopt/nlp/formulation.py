@@ -100,12 +100,24 @@ class Formulation:
     def key(self) -> str:
         """Content hash of what shapes the compiled programme (weights and Ipopt options are
         solve-time parameters): two formulations with the same key share a compiled NLP."""
-        d = asdict(self)
-        for k in ("path", "name", "description", "weights", "ipopt", "ipopt_retry", "ipopt_mesh",
-                  "ipopt_retry_mesh", "quality_floor"):
+        d = self._settings()
+        for k in ("weights", "ipopt", "ipopt_retry", "ipopt_mesh", "ipopt_retry_mesh", "quality_floor"):
             d.pop(k)
         d["smoothing"].pop("complementarity")
-        return hashlib.sha1(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
+        return _content_hash(d)
+
+    @property
+    def settings_key(self) -> str:
+        """Content hash of every setting, :attr:`key`'s and the solve-time ones (weights,
+        ``quality_floor``, Ipopt options): two formulations with the same settings key give the
+        same grasps. ``name``, ``description`` and ``path`` are labels, not settings."""
+        return _content_hash(self._settings())
+
+    def _settings(self) -> dict:
+        d = asdict(self)
+        for k in ("path", "name", "description"):
+            d.pop(k)
+        return d
 
     def ipopt_for(self, mesh: bool) -> dict:
         """Ipopt options of a first solve; ``mesh``: the programme reads a mesh."""
@@ -120,6 +132,11 @@ class Formulation:
     def free_contacts(self) -> bool:
         """The solver chooses contacts (complementarity rows are part of the NLP)."""
         return self.contacts in ("complementarity", "both")
+
+
+def _content_hash(d: dict) -> str:
+    """16 hex digits of SHA-1 over ``d`` as canonical JSON (the same in every process)."""
+    return hashlib.sha1(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
 def formulation_names() -> list[str]:
