@@ -241,3 +241,26 @@ def test_parametric_hand(tmp_path, nf, nj):
 def test_shipped_parametric_spec_loads():
     spec = read_hand_spec(DATA / "parametric_3x3" / "parametric_3x3.toml")
     assert spec.urdf.is_file() and list(spec.fingers) == ["f0", "f1", "f2"]
+
+
+def test_a_hand_spec_edited_in_place_is_read_again(tmp_path):
+    """The per-process model cache holds while the spec and its URDF are unchanged on disk."""
+    import os
+    import shutil
+
+    from cxopt.hand.library import load_hand
+
+    src = Path(__file__).resolve().parents[1] / "cxopt" / "hand" / "data" / "utah_mit"
+    for name in ("utah_mit.toml", "utah_mit.urdf"):
+        shutil.copy(src / name, tmp_path / name)
+    spec = tmp_path / "utah_mit.toml"
+    first = load_hand(spec)
+    assert load_hand(spec) is first
+    text = spec.read_text().replace('contact_links = ["palm", ', 'contact_links = [')
+    spec.write_text(text)
+    st = spec.stat()
+    os.utime(spec, ns=(st.st_atime_ns, st.st_mtime_ns + 10**9))   # a new stamp even on coarse clocks
+    second = load_hand(spec)
+    assert second is not first
+    assert "palm" in first.spec.contact_links and "palm" not in second.spec.contact_links
+    assert load_hand(spec) is second

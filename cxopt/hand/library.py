@@ -33,8 +33,23 @@ def _parametric_spec(n_fingers: int, n_joints: int, source) -> Path:
     return write_hand(parametric_hand(n_fingers, n_joints), paths.cache_dir("hands") / name)
 
 
-@lru_cache(maxsize=32)
 def _load_cached(spec_path: Path) -> HandModel:
+    """The model of a spec file, built once per process while the spec and its URDF are
+    unchanged (a file edited in place, by size or modification time, is read again)."""
+    spec = read_hand_spec(spec_path)
+    return _model(spec_path, _stamp(spec_path), _stamp(spec.urdf))
+
+
+def _stamp(path: Path) -> tuple[int, int] | None:
+    try:
+        st = Path(path).stat()
+    except OSError:
+        return None          # HandModel names the missing file
+    return st.st_mtime_ns, st.st_size
+
+
+@lru_cache(maxsize=32)
+def _model(spec_path: Path, spec_stamp, urdf_stamp) -> HandModel:
     return HandModel(read_hand_spec(spec_path))
 
 
@@ -52,7 +67,8 @@ def shipped_urdf(name: str) -> Path | None:
 def load_hand(hand: str | Path, source: str | Path | None = None) -> HandModel:
     """A hand by shipped name (``utah_mit``, ``allegro``, ``parametric_NxM``), spec TOML or URDF.
 
-    Models loaded from a spec are cached per process (they are read-only once built).
+    Models loaded from a spec are cached per process (they are read-only once built) while
+    the spec and its URDF are unchanged on disk.
     """
     text = str(hand)
     if text in SHIPPED:
