@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 
 from cxopt.cli import main
-from cxopt.configuration import Configuration
 from cxopt.cxspace import CXSpace
 from cxopt.grasp import read_grasps
 from cxopt.grid.axes import GridAxes, parse_resolution
@@ -22,7 +21,6 @@ from cxopt.grid.result import grid_grasps
 from cxopt.grid.search import run_grid
 from cxopt.instance import load_instance
 from cxopt.sets import FingerPairCollision, FingerSelfCollision, PayloadCollision
-from cxopt.sets.parts import hand_parts
 
 REPO = Path(__file__).resolve().parents[1]
 COUNTS = REPO / "results" / "grid" / "paper_utah_mit_sphere" / "counts.json"

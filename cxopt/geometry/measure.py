@@ -53,7 +53,7 @@ def main(argv=None) -> int:
     default_ycb = os.environ.get("CXOPT_YCB_DIR", Path(__file__).resolve().parents[3] / "shared" / "objects" / "ycb")
     ap.add_argument("--ycb", type=Path, default=Path(default_ycb))
     args = ap.parse_args(argv)
-    print(f"| shape | smooth_tolerance [m] | max dev [m] | mean dev [m] | time [s] |")
+    print("| shape | smooth_tolerance [m] | max dev [m] | mean dev [m] | time [s] |")
     print("|---|---|---|---|---|")
     for label, s in shapes(args.ycb if args.ycb.is_dir() else None):
         t = time.time()

@@ -25,7 +25,6 @@ from ..cxspace import CXSpace
 from ..grasp import write_grasps
 from ..instance import load_instance
 from .axes import GridAxes
-from .decompose import boundary
 from .figures import grasp_3d, write_figures
 from .result import grid_grasps
 from .search import GridRun, run_grid

@@ -49,7 +49,7 @@ UPPER = {"x": 0.06, "y": 0.01, "z": 0.06}
 def case_toml(name: str) -> str:
     fingers, joints, free = CASES[name]
     free_joints = [f"{f}_{j}" for f in fingers for j in joints]
-    lines = [f'name = "scaling"', 'hand = "utah_mit"', "[joints]",
+    lines = ['name = "scaling"', 'hand = "utah_mit"', "[joints]",
              "free = [" + ", ".join(f'"{j}"' for j in free_joints) + "]"]
     if "thumb_roll" not in free_joints:
         lines.append("values = { thumb_roll = -13.0 }")
