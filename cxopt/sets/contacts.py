@@ -82,13 +82,20 @@ class ContactFinder:
         group = self._group(links, j).place(data, [placement])
         results = group.distances()
         shape = self.instance.payloads[j].shape
+        # coal's distance is the answer unless the payload measures penetrations itself: then
+        # only the nearest pair of a link is made a LinkDistance
+        plain = not self.exact_depth or type(shape).penetration is Shape.penetration
         out, k = [], 0
         for lk in links:
             n = len(self._geo[lk])
-            deep = [self._deeper(shape, group, k + i, results[k + i], placement, lk, j) for i in range(n)]
+            if plain:
+                i = min(range(k, k + n), key=lambda i: results[i].min_distance)
+                best = _link_distance(lk, j, results[i], placement) if results[i].min_distance <= upto else None
+            else:
+                deep = [self._deeper(shape, group, k + i, results[k + i], placement, lk, j) for i in range(n)]
+                best = min(deep, key=lambda d: d.distance)
             k += n
-            best = min(deep, key=lambda d: d.distance)
-            if best.distance <= upto:
+            if best is not None and best.distance <= upto:
                 out.append(best)
         return out
 
