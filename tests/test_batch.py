@@ -256,8 +256,9 @@ def test_an_edited_formulation_file_runs_every_task_again(tmp_path):
     assert [s["attempts"] for s in again.instances] == [3]             # this content's lines only
     assert again.instances[0]["digest"] != first.instances[0]["digest"]
     assert [s["attempts"] for s in summarise(read_lines(out))] == [3, 3]   # the file: both contents
-    assert skipped_lines(out) == {}                                    # no line supersedes another
-    assert fake_run(out, formulation=str(form)).ran == 0
+    assert skipped_lines(out) == {i: SUPERSEDED for i in range(3)}    # validate tests the new lines
+    later = fake_run(out, formulation=str(form))
+    assert (later.ran, later.stale) == (0, 0)                          # said once, when they ran
 
 
 def test_an_edited_instance_file_runs_every_task_again(tmp_path):
@@ -283,8 +284,8 @@ def test_lines_without_a_digest_are_run_again_and_still_read(tmp_path):
     r = fake_run(out)
     assert (r.ran, r.skipped, r.stale) == (3, 0, 3) and [s["attempts"] for s in r.instances] == [3]
     assert [s["digest"] for s in summarise(read_lines(out))] == [None, r.instances[0]["digest"]]
-    assert skipped_lines(out) == {} and len(read_grasps(out)) == 6
-    assert fake_run(out).stale == 3 and fake_run(out).ran == 0
+    assert skipped_lines(out) == {i: SUPERSEDED for i in range(3)} and len(read_grasps(out)) == 6
+    assert fake_run(out).stale == 0 and fake_run(out).ran == 0
 
 
 def test_cli_says_how_many_earlier_lines_it_did_not_reuse(tmp_path, monkeypatch, capsys):

@@ -25,8 +25,8 @@ from functools import partial
 from pathlib import Path
 
 from ..errors import InputError
-from .executor import Failure, make_executor
 from .digest import content_digest
+from .executor import Failure, make_executor
 from .prepare import prepare
 from .progress import Progress
 from .sink import Sink, latest, line_key
@@ -42,8 +42,8 @@ class BatchReport:
     the largest worker memory seen [MiB] (None when no task ran), one summary per instance (the
     last line of each task of the batch in ``out``, earlier runs included), and ``prepare_time``
     [s], the part of ``wall_time`` this process spent preparing the workers' warm starts and NLP;
-    ``stale``: tasks of this batch by name whose record in ``out`` is of another content digest
-    (not reused, not in the summaries)."""
+    ``stale``: tasks this run solves again because their record in ``out`` is of another content
+    digest (not reused, not in the summaries; 0 on a later run with nothing to do)."""
 
     out: str
     executor: str
@@ -103,7 +103,7 @@ def run_batch(sources: list[str], starts: int, out: str | Path, *, formulation: 
     with Sink(out) as sink:
         todo = [t for t in tasks if t.key not in sink.done and (retry_failed or t.key not in sink.failed)]
         retried = sum(t.key in sink.failed for t in todo)
-        stale = stale_records(sink.lines, keys)
+        stale = stale_records(sink.lines, {t.key for t in todo})
         bar = Progress(len(tasks), len(tasks) - len(todo), enabled=progress)
         ex = make_executor(executor, workers, time_limit, scheduler, fn)
         t_prep = time.perf_counter()

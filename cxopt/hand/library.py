@@ -68,7 +68,8 @@ def load_hand(hand: str | Path, source: str | Path | None = None) -> HandModel:
     """A hand by shipped name (``utah_mit``, ``allegro``, ``parametric_NxM``), spec TOML or URDF.
 
     Models loaded from a spec are cached per process (they are read-only once built) while
-    the spec and its URDF are unchanged on disk.
+    the spec and its URDF are unchanged on disk (mesh files the URDF names are not checked: an
+    edited collision mesh is read by a new process).
     """
     text = str(hand)
     if text in SHIPPED:
