@@ -458,3 +458,17 @@ def test_cli_bad_input_is_one_line_exit_2(tmp_path, capsys, argv, what):
 def test_cli_out_must_be_jsonl(tmp_path, capsys):
     assert main(["batch", INSTANCE, "--starts", "2", "--out", str(tmp_path / "o.json")]) == 2
     assert "must end in .jsonl" in capsys.readouterr().err
+
+
+def test_a_worker_refuses_a_task_whose_files_changed_after_the_batch_started(tmp_path):
+    """What a worker reads must have the task's digest: an instance edited mid-batch makes the
+    task fail (an error line, run again next time) instead of writing under the old key."""
+    from cxopt.batch.work import check_digest
+
+    inst = copy_instance(INSTANCE, tmp_path / "i")
+    digest = content_digest(load_instance(inst), load_formulation("optimal"))
+    (task,) = make_tasks({"x": str(inst)}, "optimal", 1, 0, {"x": digest})
+    check_digest(task, load_instance(inst))                            # unchanged: fine
+    edit(inst, "friction = 0.5", "friction = 0.8")
+    with pytest.raises(InputError, match="changed after the batch started"):
+        check_digest(task, load_instance(inst))

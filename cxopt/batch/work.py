@@ -4,7 +4,8 @@
 per-process cache (one per instance source, content digest, formulation, K and seed; the
 instance is loaded once per process and digest, so a file edited between two batches of one
 process is read again), so a worker builds the warm starts and the compiled NLP once, not per
-task. Warm starts handed over by :func:`install_starts` (computed once by the batch's main
+task. A worker checks that what it read has the task's content digest (:func:`check_digest`):
+a file edited while the batch runs makes its tasks fail, not write results under the old key. Warm starts handed over by :func:`install_starts` (computed once by the batch's main
 process, see :mod:`cxopt.batch.prepare`) are used instead of computing them: they are
 deterministic in (instance, K, seed).
 The line it returns is the attempt's grasp record (``Grasp.to_dict()``) plus a ``task``
@@ -85,11 +86,31 @@ def new_pipeline(task: Task):
     if any (set as the value of its cached ``starts``)."""
     from ..pipeline import Pipeline
 
-    pipe = Pipeline(instance_of(task.source, task.digest), task.formulation, task.starts, task.seed)
+    instance = instance_of(task.source, task.digest)
+    check_digest(task, instance)
+    pipe = Pipeline(instance, task.formulation, task.starts, task.seed)
     given = _STARTS.get(starts_key(task))
     if given is not None:
         pipe.__dict__["starts"] = given            # a cached_property reads its value from __dict__
     return pipe
+
+
+def check_digest(task: Task, instance) -> None:
+    """Raise :class:`~cxopt.errors.InputError` when what this process read for ``task`` has
+    another content digest than the task's (an instance, formulation, URDF or mesh file edited
+    since the batch started, or another copy on a remote worker): the task fails instead of
+    writing a result under the wrong key. Tasks without a digest are not checked."""
+    if not task.digest:
+        return
+    from ..errors import InputError
+    from ..nlp.formulation import load_formulation
+    from .digest import content_digest
+
+    now = content_digest(instance, load_formulation(task.formulation))
+    if now != task.digest:
+        raise InputError(task.source, "", f"its content (or its formulation {task.formulation}'s) changed after "
+                                          f"the batch started (digest {now}, the batch's {task.digest}); "
+                                          "run the batch again")
 
 
 def pipeline_for(task: Task) -> tuple[object, float | None]:
