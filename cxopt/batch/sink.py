@@ -62,12 +62,13 @@ def is_failure(line: dict) -> bool:
     return isinstance(task, dict) and task.get("status", "done") != "done"
 
 
-def last_index(lines: list[dict]) -> dict[tuple, int]:
+def last_index(lines: list[dict], key=None) -> dict[tuple, int]:
     """Task key -> the index of its last line, in the order the keys first appear; lines
-    without a key are left out."""
+    without a key are left out. ``key``: the key of a line (default :func:`line_key`)."""
+    key = key or line_key
     last: dict[tuple, int] = {}
     for i, ln in enumerate(lines):
-        k = line_key(ln)
+        k = key(ln)
         if k is not None:
             last[k] = i                      # a dict keeps the key's first position
     return last

@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from .sink import is_failure, line_key
+from .sink import is_failure, last_index, line_key
 from .tasks import without_digest
 
 TASK_ERROR = "task error"
@@ -29,14 +29,18 @@ def skipped_lines(path: str | Path) -> dict[int, str]:
     if path.suffix != ".jsonl":
         return {}
     lines = [json.loads(s) for s in path.read_text().splitlines() if s.strip()]
-    names = [line_key(ln) for ln in lines]
-    names = [None if k is None else without_digest(k) for k in names]
-    last = {k: i for i, k in enumerate(names) if k is not None}
+    last = last_index(lines, key=_by_name)
     out = {}
     for i, ln in enumerate(lines):
-        key = names[i]
+        key = _by_name(ln)
         if key is not None and last[key] != i:
             out[i] = SUPERSEDED
         elif is_failure(ln):
             out[i] = TASK_ERROR
     return out
+
+
+def _by_name(line: dict) -> tuple | None:
+    """A line's task key without its content digest (None for a line without a task)."""
+    k = line_key(line)
+    return None if k is None else without_digest(k)

@@ -5,9 +5,10 @@ per-process cache (one per instance source, content digest, formulation, K and s
 instance is loaded once per process and digest, so a file edited between two batches of one
 process is read again), so a worker builds the warm starts and the compiled NLP once, not per
 task. A worker checks that what it read has the task's content digest (:func:`check_digest`):
-a file edited while the batch runs makes its tasks fail, not write results under the old key. Warm starts handed over by :func:`install_starts` (computed once by the batch's main
-process, see :mod:`cxopt.batch.prepare`) are used instead of computing them: they are
-deterministic in (instance, K, seed).
+a file edited while the batch runs makes its tasks fail, not write results under the old key.
+Warm starts handed over by :func:`install_starts` (computed once by the batch's main process,
+see :mod:`cxopt.batch.prepare`) are used instead of computing them: they are deterministic in
+(instance, K, seed).
 The line it returns is the attempt's grasp record (``Grasp.to_dict()``) plus a ``task``
 section: the key fields, ``status`` (``done``, or ``error`` / ``timeout`` / ``crashed`` for
 :func:`failure_line`), ``worker`` (host:pid), ``wall_time`` [s], ``finished`` (Unix time [s]),

@@ -90,13 +90,14 @@ class ContactFinder:
             n = len(self._geo[lk])
             if plain:
                 i = min(range(k, k + n), key=lambda i: results[i].min_distance)
-                best = _link_distance(lk, j, results[i], placement) if results[i].min_distance <= upto else None
+                if results[i].min_distance <= upto:
+                    out.append(_link_distance(lk, j, results[i], placement))
             else:
                 deep = [self._deeper(shape, group, k + i, results[k + i], placement, lk, j) for i in range(n)]
                 best = min(deep, key=lambda d: d.distance)
+                if best.distance <= upto:
+                    out.append(best)
             k += n
-            if best is not None and best.distance <= upto:
-                out.append(best)
         return out
 
     def _deeper(self, shape, group: PairSet, pair: int, res, placement, link: str, j: int) -> LinkDistance:
