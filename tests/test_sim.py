@@ -75,7 +75,7 @@ def test_open_hand_with_payload_away_fails(allegro, good):
     g.objects[0]["position"] = [0.3, 0.0, 0.0]
     g.contacts = []
     r = hold_test(g)
-    assert not r.passed and r.status == "dropped" and r.squeeze_contacts == 0
+    assert not r.passed and r.status == "dropped" and r.squeeze_contacts == 0 and r.squeeze == "none"
     far = [d.displacement > 1.0 for d in r.directions]         # free flight: ½·10 m/s²·(2 s)² = 20 m,
     assert sum(far) == 5 and all(d.displacement > 0.05 for d in r.directions)   # but −x hits the hand
 
@@ -95,7 +95,8 @@ def test_shallow_penetration_single_finger_drops(allegro):
     assert not r.passed and r.status == "dropped"                 # ... but one thumb cannot hold it
 
 
-def test_squeeze_moves_contacts_inward(good):
+def test_squeeze_presses_contacts_inward(good):
+    """Normals: every contact point moves inward; balanced: ``squeeze_depth`` on average."""
     import mujoco
 
     from cxopt.sim.hold import _contacts, squeeze_delta
@@ -105,11 +106,18 @@ def test_squeeze_moves_contacts_inward(good):
     d.qpos[:] = sm.initial_qpos()
     mujoco.mj_forward(sm.model, d)
     contacts = _contacts(mujoco, sm, d, good, HoldParams(), None)
-    dq = squeeze_delta(mujoco, sm, d, contacts, 0.003)
     jacp = np.zeros((3, sm.model.nv))
-    for body, point, normal in contacts:
-        mujoco.mj_jac(sm.model, d, jacp, None, point, body)
-        assert jacp[:, sm.dofadr] @ dq @ normal < -1e-4          # each contact point moves into the payload
+    push = {}
+    for kind in ("normals", "balanced"):
+        dq, how = squeeze_delta(mujoco, sm, d, contacts, good, HoldParams(squeeze=kind))
+        assert how == kind
+        push[kind] = []
+        for body, point, normal, _ in contacts:
+            mujoco.mj_jac(sm.model, d, jacp, None, point, body)
+            push[kind].append(-(jacp[:, sm.dofadr] @ dq) @ normal)
+    assert min(push["normals"]) > 1e-4                          # each contact point moves into the payload
+    assert np.mean(push["balanced"]) == pytest.approx(0.003)
+    assert hold_test(good).squeeze == "balanced"
 
 
 def test_model_matches_grasp(good, allegro):
@@ -278,9 +286,10 @@ def test_urdf_joint_friction_is_replaced(good):
 
 
 def test_params_overrides():
-    p = params_with(["kp=7", "gravity=true", "condim=3"])
-    assert p.kp == 7.0 and p.gravity is True and p.condim == 3
-    for bad in (["kp"], ["nope=1"], ["kp=x"], ["kp=-1"]):
+    p = params_with(["kp=7", "gravity=true", "condim=3", "squeeze=normals"])
+    assert p.kp == 7.0 and p.gravity is True and p.condim == 3 and p.squeeze == "normals"
+    assert HoldParams().squeeze == "balanced"
+    for bad in (["kp"], ["nope=1"], ["kp=x"], ["kp=-1"], ["squeeze=1"]):
         with pytest.raises(InputError):
             params_with(bad)
 
@@ -414,8 +423,12 @@ def test_validate_cli_errors(good, tmp_path, run_cli):
     path = write_grasps(tmp_path / "g.json", [good])
     bad = tmp_path / "bad.json"
     bad.write_text("{not json")
+    g = copy.deepcopy(good)
+    g.quality = {**g.quality, "friction_edges": "eight"}
+    edges = write_grasps(tmp_path / "edges.json", [g])
     for argv in (["validate", tmp_path / "missing.json"], ["validate", bad], ["validate", path, "--index", "3"],
-                 ["validate", path, "--set", "kp=abc"]):
+                 ["validate", path, "--set", "kp=abc"], ["validate", path, "--set", "squeeze=sideways"],
+                 ["validate", edges]):
         code, out, err = run_cli(*argv)
         assert code == 2 and out == ""
         assert len(err.strip().splitlines()) == 1 and err.startswith("cxopt validate: error:")
@@ -438,7 +451,7 @@ def test_contacts_detected_when_the_file_has_none(good):
     d = mujoco.MjData(sm.model)
     d.qpos[:] = sm.initial_qpos()
     mujoco.mj_forward(sm.model, d)
-    found = {sm.model.body(b).name: n for b, _, n in _contacts(mujoco, sm, d, g, HoldParams(), None)}
+    found = {sm.model.body(b).name: n for b, _, n, _ in _contacts(mujoco, sm, d, g, HoldParams(), None)}
     for c in good.contacts:
         if c.link in TIPS:
             assert found[c.link] @ np.asarray(c.normal) > 0.99

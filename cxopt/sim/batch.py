@@ -10,6 +10,9 @@ from ..errors import InputError
 from ..grasp import Grasp
 from .hold import hold_test
 from .params import HoldParams
+from .squeeze import SQUEEZE_KINDS
+
+STRING_CHOICES = {"squeeze": SQUEEZE_KINDS}   # the HoldParams fields that take a name
 
 
 def finite_or_none(x):
@@ -70,7 +73,8 @@ def summarize(records: list[dict]) -> dict:
 
 def params_with(overrides: list[str], source: str = "--set") -> HoldParams:
     """:class:`HoldParams` with ``KEY=VALUE`` overrides (numbers, true/false for flags,
-    comma-separated numbers for the contact softness, e.g. ``hand_solref=0.01,1``)."""
+    comma-separated numbers for the contact softness, e.g. ``hand_solref=0.01,1``, a name for
+    ``squeeze``: ``balanced`` or ``normals``)."""
     kinds = {f.name: f.type for f in fields(HoldParams)}
     defaults = HoldParams()
     values = {}
@@ -85,6 +89,12 @@ def params_with(overrides: list[str], source: str = "--set") -> HoldParams:
                 if text.lower() not in ("true", "false", "1", "0"):
                     raise ValueError
                 values[key] = text.lower() in ("true", "1")
+            elif kind in (str, "str"):
+                choices = STRING_CHOICES[key]
+                if text not in choices:
+                    raise InputError(source, key, f"must be one of {', '.join(choices)}, got {text!r}")
+                values[key] = text
+                continue
             elif kind in (int, "int"):
                 values[key] = int(text)
             elif isinstance(getattr(defaults, key), tuple):

@@ -3,9 +3,9 @@
 1. Build the MuJoCo model (:func:`cxopt.sim.mjcf.build_model`): hand root fixed, every joint a
    position servo targeting the grasp's joint values, each payload a free body at its pose.
 2. Reject the grasp if a hand geom penetrates a payload deeper than ``max_penetration``.
-3. Squeeze: ramp the targets to q + Δq, Δq = J⁺·(−n·squeeze_depth) stacked over the grasp's
-   contacts (J the 3×n point Jacobian of the contact's link at its point, n the payload's
-   outward normal there), then settle.
+3. Squeeze: ramp the targets to q + Δq, then settle. Δq presses the grasp's contacts
+   ``squeeze_depth`` into the payload on average, along the grasp's internal forces (balanced:
+   no net wrench on the payload) or along the contact normals (:mod:`cxopt.sim.squeeze`).
 4. From that settled state, for each of ±x, ±y, ±z: apply force_factor·m newtons to each payload
    for force_time seconds; the direction passes if every payload ends less than
    ``max_displacement`` from and turned less than ``max_rotation_deg`` from its pose in the
@@ -28,6 +28,7 @@ from ..grasp import Grasp
 from ._mujoco import import_mujoco
 from .mjcf import SimModel, build_model
 from .params import DIRECTIONS, HoldParams
+from .squeeze import squeeze_targets
 
 
 @dataclass
@@ -48,7 +49,10 @@ class HoldResult:
     ``"dropped"`` (a direction failed) or ``"unstable"`` (the simulation diverged).
     ``penetration``: deepest initial hand–payload penetration [m] (0 if none).
     ``settle_displacement`` [m] / ``settle_rotation_deg``: drift after squeeze and settle.
-    ``squeeze_contacts``: number of contacts the squeeze used; ``wall_time``: seconds taken.
+    ``squeeze_contacts``: number of contacts the squeeze used; ``squeeze``: how it pressed them
+    (``"balanced"``, ``"normals"``, ``"balanced+normals"``, ``"none"``:
+    :func:`cxopt.sim.squeeze.squeeze_targets`);
+    ``wall_time``: seconds taken.
     ``mesh_hull_excess`` / ``mesh_hull_deviation`` [m]: a mesh payload's convex pieces, their hull
     volume over the mesh's less one and how far they reach outside its surface (largest of the
     grasp's payloads; 0 for primitives).
@@ -61,6 +65,7 @@ class HoldResult:
     settle_rotation_deg: float = math.nan
     directions: list[DirectionResult] = field(default_factory=list)
     squeeze_contacts: int = 0
+    squeeze: str = ""
     mesh_hull_excess: float = 0.0
     mesh_hull_deviation: float = 0.0
     wall_time: float = 0.0
@@ -100,19 +105,21 @@ def penetration_depth(mujoco, sm: SimModel, data) -> float:
 
 
 def _contacts(mujoco, sm: SimModel, data, grasp: Grasp, params: HoldParams, source):
-    """(body id, point [m], payload outward normal) per contact: the grasp's, else detected."""
+    """(body id, point [m], payload outward normal, payload index) per contact: the grasp's,
+    else detected."""
     m = sm.model
     out = []
+    names = [o["name"] for o in grasp.objects]
     for i, c in enumerate(grasp.contacts):
         body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, c.link)
         if body < 0:
             raise ResultFileError(source, f"contacts[{i}].link", f"no link {c.link!r} in {grasp.hand_urdf}")
         n = np.asarray(c.normal, float)
-        out.append((body, np.asarray(c.point, float), n / (np.linalg.norm(n) or 1.0)))
+        out.append((body, np.asarray(c.point, float), n / (np.linalg.norm(n) or 1.0), names.index(c.object)))
     if out:
         return out
     fromto = np.zeros(6)
-    for geoms in sm.payload_geoms:
+    for k, geoms in enumerate(sm.payload_geoms):
         for h in sm.hand_geoms:
             for g in geoms:
                 dist = mujoco.mj_geomDistance(m, data, h, g, params.contact_margin, fromto)
@@ -123,23 +130,29 @@ def _contacts(mujoco, sm: SimModel, data, grasp: Grasp, params: HoldParams, sour
                         n = fromto[:3] - data.xpos[m.geom_bodyid[g]]
                         norm = np.linalg.norm(n)
                     n = n / (norm or 1.0) * (1.0 if dist >= 0 else -1.0)
-                    out.append((int(m.geom_bodyid[h]), fromto[3:].copy(), n))
+                    out.append((int(m.geom_bodyid[h]), fromto[3:].copy(), n, k))
     return out
 
 
-def squeeze_delta(mujoco, sm: SimModel, data, contacts, depth: float) -> np.ndarray:
-    """Δq [rad] shape=(n,) moving every contact point ``depth`` [m] along its inward normal."""
-    if not contacts:
-        return np.zeros(len(sm.joints))
+def squeeze_delta(mujoco, sm: SimModel, data, contacts, grasp: Grasp, params: HoldParams,
+                  source=None) -> tuple[np.ndarray, str]:
+    """The squeeze's Δq [rad] shape=(n,) for ``contacts`` (of :func:`_contacts`) and the kind
+    used (:func:`cxopt.sim.squeeze.squeeze_targets`, ``params.squeeze``); the internal forces
+    use the file's ``friction`` and ``quality.friction_edges`` (8 when absent)."""
     jacp = np.zeros((3, sm.model.nv))
-    rows, rhs = [], []
-    for body, point, normal in contacts:
+    edges = grasp.quality.get("friction_edges", 8)
+    if isinstance(edges, bool) or not isinstance(edges, int) or edges < 3:
+        raise ResultFileError(source, "quality.friction_edges", f"must be a whole number >= 3, got {edges!r}")
+    if not (math.isfinite(grasp.friction) and grasp.friction >= 0):
+        raise ResultFileError(source, "friction", f"must be a finite number >= 0, got {grasp.friction!r}")
+    groups = [{"jacobians": [], "normals": [], "points": [], "center": np.asarray(o["position"], float),
+               "mu": float(grasp.friction), "n_edges": edges} for o in grasp.objects]
+    for body, point, normal, k in contacts:
         mujoco.mj_jac(sm.model, data, jacp, None, point, body)
-        rows.append(jacp[:, sm.dofadr].copy())
-        rhs.append(-normal * depth)
-    J, dx = np.vstack(rows), np.concatenate(rhs)
-    lam2 = 1e-6
-    return J.T @ np.linalg.solve(J @ J.T + lam2 * np.eye(len(dx)), dx)
+        groups[k]["jacobians"].append(jacp[:, sm.dofadr].copy())
+        groups[k]["normals"].append(normal)
+        groups[k]["points"].append(point)
+    return squeeze_targets(params.squeeze, groups, params.squeeze_depth, len(sm.joints))
 
 
 class Settled:
@@ -178,14 +191,15 @@ def settle(grasp: Grasp, params: HoldParams = HoldParams(),
         return None, HoldResult(False, "penetration", pen, **hull, wall_time=time.perf_counter() - t0)
 
     contacts = _contacts(mujoco, sm, d, grasp, params, source)
-    target = clip(sm.q0 + squeeze_delta(mujoco, sm, d, contacts, params.squeeze_depth))
+    dq, how = squeeze_delta(mujoco, sm, d, contacts, grasp, params, source)
+    target = clip(sm.q0 + dq)
     n_ramp = max(1, round(params.squeeze_time / params.timestep))
     for k in range(1, n_ramp + 1):
         d.ctrl[:] = clip(sm.q0 + (target - sm.q0) * (k / n_ramp))
         mujoco.mj_step(m, d)
     mujoco.mj_step(m, d, nstep=max(1, round(params.settle_time / params.timestep)))
     drift = _payload_error(sm, d.qpos, ref)
-    result = HoldResult(False, "dropped", pen, drift[0], drift[1], squeeze_contacts=len(contacts),
+    result = HoldResult(False, "dropped", pen, drift[0], drift[1], squeeze_contacts=len(contacts), squeeze=how,
                         **hull, wall_time=time.perf_counter() - t0)
     if not np.all(np.isfinite(d.qpos)):
         result.status = "unstable"

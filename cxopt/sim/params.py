@@ -45,8 +45,11 @@ class HoldParams:
 
     Protocol
         max_penetration: reject a grasp whose initial hand–payload penetration exceeds this [m].
-        squeeze_depth: joint targets are driven this far [m] along the inward contact normals
-            (Δq = J⁺·(−n·depth), J the stacked contact-point Jacobians).
+        squeeze: how the squeeze presses the contacts (:mod:`cxopt.sim.squeeze`): ``"balanced"``
+            along the grasp's internal forces (no net wrench on a payload; since 2026-12-23) or
+            ``"normals"`` along the contact normals (the protocol before).
+        squeeze_depth: the squeeze's joint targets move the contact points this far [m] into
+            the payload, on average over its contacts (along the inward normals).
         contact_margin: when the grasp file lists no contacts, hand geoms within this distance
             of a payload at the start are taken as the contacts [m].
         squeeze_time: ramp time of the targets from the grasp to the squeeze [s].
@@ -74,6 +77,7 @@ class HoldParams:
     joint_damping: float = 0.05
     joint_frictionloss: float = 0.0
     max_penetration: float = 0.01
+    squeeze: str = "balanced"
     squeeze_depth: float = 0.003
     contact_margin: float = 0.002
     squeeze_time: float = 0.2

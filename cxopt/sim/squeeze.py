@@ -1,0 +1,92 @@
+"""The squeeze of the hold test: joint targets that press a grasp's contacts into its payloads.
+
+Two kinds (:attr:`~cxopt.sim.params.HoldParams.squeeze`), both driving the contact points
+``squeeze_depth`` [m] into the payload along their inward normals on average (the targets'
+offset Δq, mapped by the contact-point Jacobians J, has mean inward normal component
+``squeeze_depth``; a blocked finger presses instead of moving):
+
+- ``"balanced"``: along the grasp's internal forces. Per payload, f are the least-norm contact
+  forces in the linearised friction cones with a minimum normal force that put *no* net wrench
+  on it (:func:`~cxopt.quality.loads.solve_loads` with w_ext = 0, the cones of the grasp file's
+  ``friction`` and ``friction_edges``), and Δq = s·Jᵀf. A position servo turns the offset into
+  the torque kp·Δq, which a finger blocked at its contacts balances by pressing with forces ∝ f:
+  a squeeze in equilibrium, so it does not push the payload away. A payload whose contacts have
+  no such forces (e.g. Q1 = 0 with fewer than two contacts) gets the ``"normals"`` squeeze.
+- ``"normals"``: each contact point moved ``squeeze_depth`` along its inward normal,
+  Δq = J⁺(−n·depth). The forces this asks for need not balance (two fingers on one face and
+  none opposite push the payload off).
+
+``results/physics/README.md`` ("A balanced squeeze") says why, and how the two compare.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..quality.loads import solve_loads
+
+SQUEEZE_KINDS = ("balanced", "normals")
+INTERNAL_F_MIN = 1.0   # [N] minimum normal force of the internal forces (their scale is s's)
+
+
+def internal_forces(points, normals, mu: float, center, n_edges: int = 8) -> np.ndarray | None:
+    """Least-norm contact forces on a payload with zero net wrench, shape=(N, 3) [N], in the
+    linearised friction cones with normal force ≥ :data:`INTERNAL_F_MIN`; None if there are none.
+
+    Args:
+        points: contact points shape=(N, 3) [m]; normals: payload *outward* unit normals
+            shape=(N, 3) (as in a grasp file); mu: friction coefficient; center: torque
+            reference shape=(3,) [m]; n_edges: edges of each linearised cone.
+    """
+    pts = np.asarray(points, float).reshape(-1, 3)
+    if len(pts) < 2:
+        return None
+    inward = -np.asarray(normals, float).reshape(-1, 3)
+    r = solve_loads(pts, inward, mu, np.asarray(center, float), np.zeros(6), n_edges=n_edges,
+                    f_min=INTERNAL_F_MIN)
+    return r.forces if r.feasible else None
+
+
+def normals_delta(jacobians: list[np.ndarray], normals: list[np.ndarray], depth: float) -> np.ndarray:
+    """Δq [rad] shape=(n,) moving every contact point ``depth`` [m] along its inward normal:
+    J⁺(−n·depth), J the stacked point Jacobians shape=(3, n) (damped by 1e-6)."""
+    J = np.vstack(jacobians)
+    dx = np.concatenate([-np.asarray(n, float) * depth for n in normals])
+    return J.T @ np.linalg.solve(J @ J.T + 1e-6 * np.eye(len(dx)), dx)
+
+
+def balanced_delta(jacobians: list[np.ndarray], normals: list[np.ndarray], forces: np.ndarray,
+                   depth: float) -> np.ndarray | None:
+    """Δq = s·Jᵀf [rad] shape=(n,) for one payload's contacts (Jacobians shape=(3, n), outward
+    ``normals``, internal ``forces`` shape=(N, 3)), s such that the contact points' mean inward
+    normal displacement J·Δq is ``depth`` [m]; None if Jᵀf moves them outward or not at all."""
+    tau = sum(J.T @ f for J, f in zip(jacobians, forces))
+    push = np.mean([-np.asarray(n, float) @ (J @ tau) for J, n in zip(jacobians, normals)])
+    return tau * (depth / push) if push > 1e-12 else None
+
+
+def squeeze_targets(kind: str, groups: list[dict], depth: float, n_joints: int) -> tuple[np.ndarray, str]:
+    """Δq [rad] shape=(n_joints,) of the squeeze and the kind used (``"balanced"``,
+    ``"normals"``, ``"balanced+normals"`` when some payloads fell back, ``"none"`` without
+    contacts).
+
+    ``groups``: one dict per payload with its contacts' ``jacobians`` (each shape=(3, n)),
+    outward ``normals``, ``points`` [m], and the payload's ``center`` [m], ``mu`` and
+    ``n_edges``. A payload's Δq is its own; the grasp's is their sum.
+    """
+    if kind not in SQUEEZE_KINDS:
+        raise ValueError(f"squeeze must be one of {SQUEEZE_KINDS}, got {kind!r}")
+    groups = [g for g in groups if g["jacobians"]]
+    if not groups:
+        return np.zeros(n_joints), "none"
+    if kind == "normals":      # every contact at once, as the hold test did before the balanced kind
+        return normals_delta([J for g in groups for J in g["jacobians"]],
+                             [n for g in groups for n in g["normals"]], depth), "normals"
+    total, used = 0.0, set()
+    for g in groups:
+        f = internal_forces(g["points"], g["normals"], g["mu"], g["center"], g["n_edges"])
+        dq = None if f is None else balanced_delta(g["jacobians"], g["normals"], f, depth)
+        how = "normals" if dq is None else "balanced"
+        total = total + (normals_delta(g["jacobians"], g["normals"], depth) if dq is None else dq)
+        used.add(how)
+    return total, "+".join(k for k in SQUEEZE_KINDS if k in used)
