@@ -3,7 +3,8 @@
 Two kinds (:attr:`~cxopt.sim.params.HoldParams.squeeze`), both driving the contact points
 ``squeeze_depth`` [m] into the payload along their inward normals on average (the targets'
 offset Δq, mapped by the contact-point Jacobians J, has mean inward normal component
-``squeeze_depth``; a blocked finger presses instead of moving):
+``squeeze_depth`` over the contacts the joints move, so not a palm contact's; a blocked finger
+presses instead of moving):
 
 - ``"balanced"``: along the grasp's internal forces. Per payload, f are the least-norm contact
   forces in the linearised friction cones with a minimum normal force that put *no* net wrench
@@ -59,9 +60,11 @@ def balanced_delta(jacobians: list[np.ndarray], normals: list[np.ndarray], force
                    depth: float) -> np.ndarray | None:
     """Δq = s·Jᵀf [rad] shape=(n,) for one payload's contacts (Jacobians shape=(3, n), outward
     ``normals``, internal ``forces`` shape=(N, 3)), s such that the contact points' mean inward
-    normal displacement J·Δq is ``depth`` [m]; None if Jᵀf moves them outward or not at all."""
+    normal displacement J·Δq is ``depth`` [m] (the mean over contacts the joints move: not the
+    palm's); None if Jᵀf moves them outward or not at all."""
     tau = sum(J.T @ f for J, f in zip(jacobians, forces))
-    push = np.mean([-np.asarray(n, float) @ (J @ tau) for J, n in zip(jacobians, normals)])
+    moved = [(J, n) for J, n in zip(jacobians, normals) if np.any(J)]
+    push = np.mean([-np.asarray(n, float) @ (J @ tau) for J, n in moved]) if moved else 0.0
     return tau * (depth / push) if push > 1e-12 else None
 
 
