@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from functools import cached_property, lru_cache
@@ -14,6 +15,7 @@ import pinocchio as pin
 from ..errors import HandError
 from .resources import cmeel_share_dirs
 from .spec import HandSpec
+from .urdfcheck import check_urdf_xml, mesh_link, urdfdom_quiet
 
 
 @dataclass(frozen=True)
@@ -39,8 +41,7 @@ class Finger:
 class UrdfTree:
     """The link tree of a URDF as written (no Pinocchio model): its ``root`` link, each link's
     parent and joint, each joint's URDF type, and the ``limits`` (lower, upper) [rad or m] of
-    the revolute and prismatic joints that have a ``<limit>`` (URDF's defaults 0 for a missing
-    attribute)."""
+    the revolute and prismatic joints (URDF's defaults 0 for a missing attribute)."""
 
     root: str
     parent: dict[str, str]           # child link -> parent link
@@ -56,28 +57,29 @@ def _read_tree(urdf: Path) -> UrdfTree:
         raise HandError(urdf, "", f"not valid XML ({exc})") from None
     except OSError as exc:
         raise HandError(urdf, "", f"cannot read ({exc.strerror or exc})") from None
+    check_urdf_xml(urdf, robot)
     links = [el.get("name") for el in robot.findall("link")]
     parent, joint_of, jtype, limits = {}, {}, {}, {}
     for el in robot.findall("joint"):
-        p, c = el.find("parent"), el.find("child")
-        if p is None or c is None:
-            raise HandError(urdf, f"joint {el.get('name')}", "needs <parent> and <child>")
-        for end, tag in ((p, "parent"), (c, "child")):
-            if end.get("link") not in links:      # urdfdom would print its own lines to stderr
-                raise HandError(urdf, f"joint {el.get('name')}", f"{tag} link {end.get('link')!r} is not a <link> of the file")
-        parent[c.get("link")] = p.get("link")
-        joint_of[c.get("link")] = el.get("name")
+        child = el.find("child").get("link")
+        parent[child] = el.find("parent").get("link")
+        joint_of[child] = el.get("name")
         jtype[el.get("name")] = el.get("type")
         lim = el.find("limit")
-        if el.get("type") in ("revolute", "prismatic") and lim is not None:
-            try:
-                limits[el.get("name")] = (float(lim.get("lower", 0.0)), float(lim.get("upper", 0.0)))
-            except ValueError:
-                raise HandError(urdf, f"joint {el.get('name')}", "<limit> lower and upper must be numbers") from None
+        if el.get("type") in ("revolute", "prismatic"):
+            limits[el.get("name")] = (float(lim.get("lower", 0.0)), float(lim.get("upper", 0.0)))
     roots = [lk for lk in links if lk not in parent]
-    if len(roots) != 1:
-        raise HandError(urdf, "link", f"expected one root link, found {roots}")
     return UrdfTree(roots[0], parent, joint_of, jtype, limits)
+
+
+def _load_error(urdf: Path, message: str) -> HandError:
+    """Pinocchio's failure as a HandError; a missing mesh names its link."""
+    missing = re.fullmatch(r"Mesh (.+) could not be found\.?", message.strip())
+    link = missing and mesh_link(ET.parse(urdf).getroot(), missing.group(1))
+    if link:
+        return HandError(urdf, f"link {link}", f"mesh file {missing.group(1)!r} not found (a relative path "
+                         f"is taken from the URDF's folder {urdf.parent})")
+    return HandError(urdf, "", f"Pinocchio cannot load it ({message})")
 
 
 @lru_cache(maxsize=32)
@@ -119,11 +121,12 @@ class HandModel:
         self._tree = _read_tree(self.urdf_path)
         package_dirs = [str(p) for p in [*spec.package_dirs, self.urdf_path.parent, *cmeel_share_dirs()]]
         try:
-            self.model, self.collision_model = pin.buildModelsFromUrdf(
-                str(self.urdf_path), package_dirs=package_dirs,
-                geometry_types=[pin.GeometryType.COLLISION])
+            with urdfdom_quiet(self.urdf_path):
+                self.model, self.collision_model = pin.buildModelsFromUrdf(
+                    str(self.urdf_path), package_dirs=package_dirs,
+                    geometry_types=[pin.GeometryType.COLLISION])
         except (RuntimeError, ValueError) as exc:
-            raise HandError(self.urdf_path, "", f"Pinocchio cannot load it ({exc})") from None
+            raise _load_error(self.urdf_path, str(exc)) from None
         self.root = spec.root or self._tree.root
         if self.root != self._tree.root:
             raise HandError(spec.source, "root", f"{self.root!r} is not the URDF's root link {self._tree.root!r}")

@@ -1,0 +1,92 @@
+"""URDFs urdfdom would reject (or load with an element silently dropped) are one HandError naming
+the file, the element and the problem, and nothing reaches the C-level stderr."""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pinocchio as pin
+import pytest
+
+from cxopt.errors import HandError
+from cxopt.hand.library import load_hand
+from cxopt.hand.model import HandModel
+from cxopt.hand.resources import allegro_urdf_path
+from cxopt.hand.spec import HandSpec
+from cxopt.hand.urdfcheck import check_urdf_xml, urdfdom_quiet
+
+DATA = Path(__file__).resolve().parents[1] / "cxopt" / "hand" / "data"
+LIMIT = '<limit lower="0" upper="1.5" effort="5" velocity="3"/>'
+GOOD = f"""<robot name="h">
+  <link name="palm"><collision><origin xyz="0 0 -0.01" rpy="0 0 0"/><geometry><box size="0.08 0.08 0.01"/></geometry></collision></link>
+  <joint name="j1" type="revolute"><parent link="palm"/><child link="prox"/><axis xyz="0 1 0"/>{LIMIT}</joint>
+  <link name="prox"><inertial><mass value="0.01"/><inertia ixx="1e-6" ixy="0" ixz="0" iyy="1e-6" iyz="0" izz="1e-6"/></inertial>
+    <collision><origin xyz="0 0 0.02" rpy="0 0 0"/><geometry><cylinder radius="0.007" length="0.03"/></geometry></collision></link>
+  <joint name="j2" type="revolute"><parent link="prox"/><child link="dist"/><origin xyz="0 0 0.04" rpy="0 0 0"/><axis xyz="0 1 0"/>{LIMIT}</joint>
+  <link name="dist"><collision><geometry><sphere radius="0.008"/></geometry></collision></link>
+</robot>"""
+
+
+def _hand(tmp_path, text: str) -> HandModel:
+    urdf = tmp_path / "h.urdf"
+    urdf.write_text(text)
+    return HandModel(HandSpec(name="h", urdf=urdf))
+
+
+def test_the_base_urdf_loads(tmp_path, capfd):
+    hand = _hand(tmp_path, GOOD)
+    assert hand.joint_names == ["j1", "j2"] and hand.collision_model.ngeoms == 3
+    assert capfd.readouterr().err == ""
+
+
+@pytest.mark.parametrize("old, new, key, problem", [
+    (f'<axis xyz="0 1 0"/>{LIMIT}</joint>\n  <link name="dist">', '<axis xyz="0 1 0"/></joint>\n  <link name="dist">',
+     "joint j2", "has no <limit>: a revolute joint needs"),
+    ('effort="5" velocity="3"/></joint>\n  <link name="dist">', 'velocity="3"/></joint>\n  <link name="dist">',
+     "joint j2", "<limit> needs the attribute 'effort'"),
+    ('<parent link="prox"/>', "", "joint j2", "needs <parent link=...>"),
+    ('<child link="dist"/>', '<child link="distal"/>', "joint j2", "child link 'distal' is not a <link>"),
+    ('type="revolute"><parent link="prox"/>', 'type="hinge"><parent link="prox"/>', "joint j2", "'hinge' is not a URDF joint type"),
+    ('<origin xyz="0 0 0.04" rpy="0 0 0"/>', '<origin xyz="0 0.04" rpy="0 0 0"/>', "joint j2", "<origin xyz='0 0.04'> must be 3 numbers"),
+    ('name="j2"', 'name="j1"', "joint j1", "defined twice"),
+    ('<parent link="palm"/>', '<parent link="dist"/>', "link dist", "not connected to the root link 'palm'"),
+    # urdfdom would load these with the element dropped (and print to stderr): a palm without collision
+    ('<box size="0.08 0.08 0.01"/>', '<box size="0.08 0.08"/>', "link palm", "<collision>: <box size='0.08 0.08'> must be 3 numbers"),
+    ('<sphere radius="0.008"/>', '<capsule radius="0.008" length="0.01"/>', "link dist", "<capsule> is not a URDF shape"),
+    ('<cylinder radius="0.007" length="0.03"/>', '<cylinder radius="0.007"/>', "link prox", "<cylinder> needs the attribute 'length'"),
+    ('<mass value="0.01"/>', '<mass value="light"/>', "link prox", "<inertial>: needs <mass value=...>"),
+    ('<sphere radius="0.008"/>', '<mesh/>', "link dist", "<mesh> needs the attribute 'filename'"),
+    ('<sphere radius="0.008"/>', '<mesh filename="no_such.stl"/>', "link dist", "mesh file 'no_such.stl' not found"),
+])
+def test_a_urdf_urdfdom_rejects_is_one_hand_error(tmp_path, capfd, old, new, key, problem):
+    assert old in GOOD
+    with pytest.raises(HandError) as err:
+        _hand(tmp_path, GOOD.replace(old, new, 1))
+    assert err.value.path == str(tmp_path / "h.urdf") and err.value.key == key
+    assert problem in err.value.problem
+    assert capfd.readouterr().err == ""            # urdfdom never printed
+
+
+def test_urdfdom_output_is_folded_into_one_error(tmp_path, capfd):
+    """What urdfdom still prints (here: the XML check bypassed) becomes the HandError's text,
+    also when Pinocchio's load succeeds with an element dropped."""
+    urdf = tmp_path / "h.urdf"
+    for text, said in [(GOOD.replace(LIMIT, "", 1), "does not specify limits"),
+                       (GOOD.replace('<box size="0.08 0.08 0.01"/>', '<box size="0.08 0.08"/>'),
+                        "Could not parse collision element for Link [palm]")]:
+        urdf.write_text(text)
+        with pytest.raises(HandError, match=r"urdfdom rejects it: .*" + said.replace("[", r"\[")):
+            with urdfdom_quiet(urdf):
+                pin.buildModelsFromUrdf(str(urdf), geometry_types=[pin.GeometryType.COLLISION])
+        assert capfd.readouterr().err == ""
+
+
+def test_the_check_accepts_every_shipped_urdf(capfd):
+    urdfs = [*DATA.glob("*/*.urdf"), allegro_urdf_path()]
+    assert len(urdfs) >= 3
+    for urdf in urdfs:
+        check_urdf_xml(urdf, ET.parse(urdf).getroot())
+    for name in ("utah_mit", "allegro"):
+        load_hand(name)
+    assert capfd.readouterr().err == ""
