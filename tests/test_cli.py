@@ -212,3 +212,22 @@ def test_a_closed_stdout_is_no_traceback():
     p.stdout.close()
     err = p.stderr.read().decode()
     assert p.wait(timeout=120) == 1 and "Traceback" not in err and "Error" not in err
+
+
+def test_check_a_frozen_payload_inside_the_palm_is_one_line_exit_2(tmp_path, capsys):
+    from cxopt.instance import load_instance
+
+    text = load_instance("paper_utah_mit_sphere").path.read_text()
+    bad = tmp_path / "in_palm.toml"
+    bad.write_text(text.replace("position = [0.05, 0.0, 0.05]", "position = [0.058, 0.0, -0.06]"))
+    assert main(["check", str(bad)]) == 2
+    captured = capsys.readouterr()
+    err = captured.err.strip().splitlines()
+    assert captured.out == "" and len(err) == 1
+    assert str(bad) in err[0] and "payloads[0].position" in err[0] and "26.0 mm inside link palm" in err[0]
+    free = tmp_path / "free.toml"
+    free.write_text(bad.read_text().replace("-0.06]", '-0.06]\nfree = ["z"]\nposition_lower = [0, 0, -0.07]\n'
+                                                       'position_upper = [0, 0, -0.05]'))
+    assert main(["check", str(free)]) == 0
+    captured = capsys.readouterr()
+    assert captured.out.endswith("ok\n") and captured.err.startswith("cxopt check: warning: ")

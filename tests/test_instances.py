@@ -10,6 +10,7 @@ import pytest
 
 from cxopt.errors import HandError, InputError, InstanceError
 from cxopt.instance import load_instance, shipped_instances
+from cxopt.pipeline.overlap import fixed_links, overlaps
 
 REQUIRED = ["paper_utah_mit_sphere", "utah_mit_sphere", "utah_mit_box", "allegro_sphere", "allegro_box",
             "allegro_cylinder", "allegro_mesh", "allegro_sphere_table", "allegro_two_spheres"]
@@ -148,3 +149,41 @@ def test_a_urdf_cxopt_cannot_use_is_one_hand_error(write_toml, tmp_path, capfd, 
     with pytest.raises(HandError, match=message):
         load_instance(path)
     assert capfd.readouterr().err == ""
+
+
+PAPER_PALM = ("position = [0.05, 0.0, 0.05]", "position = [0.058, 0.0, -0.06]")   # 26 mm into the palm plate
+
+
+@pytest.mark.parametrize("name", sorted(shipped_instances()))
+def test_no_shipped_payload_overlaps_the_fixed_hand(name):
+    assert overlaps(load_instance(name)) == ([], [])
+
+
+def test_a_frozen_payload_in_the_palm_or_a_frozen_finger_is_an_instance_error(write_toml):
+    """The palm, and the paper instance's frozen middle and ring fingers, never move: a frozen
+    ball deeper than the penetration tolerance inside them is an error naming the link (the
+    middle fingertip: a 9 mm sphere 22 mm from the ball's centre, 30 + 9 - 22 = 17 mm deep)."""
+    text = load_instance("paper_utah_mit_sphere").path.read_text()
+    inst = load_instance(write_toml(text))
+    assert "palm" in fixed_links(inst) and "middle_distal" in fixed_links(inst)
+    assert "index_distal" not in fixed_links(inst)
+    for position, link, depth in [("[0.058, 0.0, -0.06]", "palm", 26.0),
+                                  ("[0.0, -0.025, 0.12]", "middle_distal", 17.0)]:
+        path = write_toml(text.replace("position = [0.05, 0.0, 0.05]", f"position = {position}"))
+        errors, warnings = overlaps(load_instance(path))
+        assert len(errors) == 1 and warnings == []
+        err = errors[0]
+        assert err.path == str(path) and err.key == "payloads[0].position"
+        assert f"{depth:.1f} mm inside link {link}" in err.problem
+
+
+def test_a_free_payload_in_the_palm_everywhere_in_its_bounds_is_a_warning(write_toml):
+    text = load_instance("paper_utah_mit_sphere").path.read_text()
+    bounds = '\nfree = ["x", "z"]\nposition_lower = [0.05, 0, -0.07]\nposition_upper = [0.065, 0, {z}]'
+    inside = load_instance(write_toml(text.replace(PAPER_PALM[0], PAPER_PALM[1] + bounds.format(z=-0.05))))
+    errors, warnings = overlaps(inside)
+    assert errors == [] and len(warnings) == 1
+    assert "payloads[0].position" in warnings[0] and "every corner of its position bounds" in warnings[0]
+    # bounds that reach out of the palm (z up to 0.1): no warning, the solver can move the ball out
+    out = load_instance(write_toml(text.replace(PAPER_PALM[0], PAPER_PALM[1] + bounds.format(z=0.1)), "out.toml"))
+    assert overlaps(out) == ([], [])

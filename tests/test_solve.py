@@ -139,7 +139,26 @@ def test_unreachable_payload_is_reported_not_crashed(write_toml):
     path = write_toml(text)
     rep = run(load_instance(path), "optimal", starts=3, seed=0)
     assert rep.grasps == []
-    assert rep.note
+    assert "is the payload within reach?" in rep.note and "overlap" not in rep.note
+
+
+@pytest.mark.parametrize("free", ["", 'free = ["x", "z"]\nposition_lower = [0.05, 0, -0.07]\n'
+                                      'position_upper = [0.065, 0, -0.05]\n'])
+def test_a_payload_inside_the_palm_is_named_not_called_out_of_reach(write_toml, free):
+    """Every sampled pose has the palm deeper than the band inside the ball: the note names the
+    palm and its depth at the nominal pose (the ball's centre 12 mm above the centre of the palm
+    plate, whose half height is 8 mm: 30 + 8 - 12 = 26 mm deep)."""
+    text = (load_instance("paper_utah_mit_sphere").path.read_text()
+            .replace("position = [0.05, 0.0, 0.05]", "position = [0.058, 0.0, -0.06]\n" + free))
+    inst = load_instance(write_toml(text))
+    starter = WarmStarter(inst)
+    assert starter.starts(3, seed=0) == []
+    assert len(starter.blocked) == (1 if not free else WarmStartSettings().poses)
+    assert all(b is not None and b.link == "palm" for b in starter.blocked)
+    reason = starter.no_start_reason()
+    assert "link palm lies 26.0 mm inside ball" in reason and "within reach" not in reason
+    rep = run(inst, "optimal", starts=3, seed=0)
+    assert rep.grasps == [] and rep.note == f"no warm start: {reason}"
 
 
 def test_cli_solve_writes_grasps(tmp_path, capsys):

@@ -3,13 +3,18 @@
 from __future__ import annotations
 
 import math
+import sys
 
 from ..instance import load_instance
+from ..pipeline.overlap import overlaps
 
 
 def register(sub):
     p = sub.add_parser("check", help="validate an instance file and describe it",
-                       description="Validate an instance (a shipped name or a TOML path) and describe it.")
+                       description="Validate an instance (a shipped name or a TOML path) and describe it. A "
+                       "payload whose pose is frozen deeper than the penetration tolerance inside the palm "
+                       "(a link no free joint moves) is an error; a free one that deep at its nominal "
+                       "position and every corner of its bounds is a warning.")
     p.add_argument("instance", help="shipped instance name or path to a .toml file")
     return p
 
@@ -43,6 +48,12 @@ def describe(inst) -> str:
 
 
 def run(args) -> int:
-    print(describe(load_instance(args.instance)))
+    inst = load_instance(args.instance)
+    errors, warnings = overlaps(inst)
+    if errors:
+        raise errors[0]
+    print(describe(inst))
+    for w in warnings:
+        print(f"cxopt check: warning: {w}", file=sys.stderr)
     print("ok")
     return 0

@@ -127,7 +127,8 @@ class Pipeline:
     @cached_property
     def starts(self) -> list[WarmStart]:
         t0 = time.perf_counter()
-        ws = WarmStarter(self.instance, self.warm_start_settings).starts(self.n_starts, self.seed)
+        self.warm_starter = WarmStarter(self.instance, self.warm_start_settings)
+        ws = self.warm_starter.starts(self.n_starts, self.seed)
         self.timings["warm_start"] = time.perf_counter() - t0
         return ws
 
@@ -336,8 +337,7 @@ def run(instance: Instance | str | os.PathLike, formulation: str | os.PathLike |
     grasps = sorted((a.grasp for a in attempts if a.verified), key=lambda g: -g.quality["value"])
     timings = {**pipe.timings, "solve": sum(a.time for a in attempts),
                "verify": sum(a.verify_time for a in attempts), "total": time.perf_counter() - t_all}
-    note = "" if pipe.starts else ("no warm start: no sampled configuration brings two fingers (or a finger and "
-                                   "the palm) near the payload surface - is the payload within reach?")
+    note = "" if pipe.starts else f"no warm start: {pipe.warm_starter.no_start_reason()}"
     return SolveReport(pipe.instance.name, formulation, seed, grasps, attempts, timings, note)
 
 

@@ -125,11 +125,47 @@ class WarmStarter:
             picked.append(min(exact or mine, key=lambda d: d.distance))
         return picked
 
+    def _deepest(self, x: np.ndarray, palm_near, idle: list[str]) -> LinkDistance | None:
+        """The deepest link deeper than ``inner`` inside a payload at ``x`` among the palm's
+        links (when ``palm_near`` is None: the palm was too deep) and the ``idle`` finger links
+        (at their joints in ``x``), or None."""
+        links = [*(self.palm_links if palm_near is None else []), *idle]
+        if not links:
+            return None
+        q, poses = self.space.split(x)
+        pin.forwardKinematics(self.instance.hand.model, self._kinematics, q)
+        deep = [d for j, pose in enumerate(poses)
+                for d in self.finder.distances_at(self._kinematics, placement(*pose), links, j, upto=-self.settings.inner)]
+        return min(deep, key=lambda d: d.distance, default=None)
+
+    def no_start_reason(self) -> str:
+        """Why the last :meth:`starts` gave no start, in one sentence: when at every sampled
+        payload pose the palm or a finger link left at its nominal joints lies deeper than the
+        band inside a payload, which link and how deep [mm] at the nominal (first) pose."""
+        inner_mm = self.settings.inner * 1e3
+        blocked = self.blocked
+        if blocked and all(b is not None for b in blocked):
+            d = blocked[0]
+            payload = self.instance.payloads[d.payload].name
+            where = "at the payload's pose" if len(blocked) == 1 else \
+                f"at every one of the {len(blocked)} sampled payload poses"
+            return (f"{where} the palm or a finger link at its nominal joints lies deeper than {inner_mm:g} mm "
+                    f"inside the payload (at the nominal pose link {d.link} lies {-d.distance * 1e3:.1f} mm "
+                    f"inside {payload}) - does the payload overlap the hand?")
+        deep = sum(b is not None for b in blocked)
+        also = (f" ({deep} of {len(blocked)} sampled payload poses have a link deeper than {inner_mm:g} mm "
+                "inside the payload)") if deep else ""
+        return ("no sampled configuration brings two fingers (or a finger and the palm) near the payload "
+                f"surface{also} - is the payload within reach?")
+
     def starts(self, k: int, seed: int = 0) -> list[WarmStart]:
-        """Up to ``k`` distinct warm starts, best score first; reproducible for a given seed."""
+        """Up to ``k`` distinct warm starts, best score first; reproducible for a given seed.
+        ``blocked`` then holds, per sampled payload pose that gave no candidate, the deepest
+        link that blocked it (see :meth:`no_start_reason`), else None."""
         rng = np.random.default_rng(seed)
         s = self.settings
         out: list[WarmStart] = []
+        self.blocked: list[LinkDistance | None] = []
         base = self.space.nominal()
         n_payloads = len(self.instance.payloads)
         finger_u = {f: _sobol(len(self.finger_idx[f]), s.samples_per_finger, rng) for f in self.fingers}
@@ -148,12 +184,15 @@ class WarmStarter:
             near = self._near(x_pose, self.palm_links) if self.palm_links else []
             palm = self._pick(near or [])
             touching = [f for f in self.fingers if kept.get(f)]
+            idle = [lk for f in self.fingers if f not in touching for lk in self.finger_links[f]]
             if len(touching) + bool(palm) < 2:
+                self.blocked.append(self._deepest(x_pose, near, idle))
                 continue
             # the palm and the fingers none of whose samples is near stay as at x_pose: too deep
             # there, no start (the combinations are still drawn, so the other poses' draws stay)
             deep = near is None or any(self._near(x_pose, self.finger_links[f]) is None
                                        for f in self.fingers if f not in touching and self.finger_links[f])
+            self.blocked.append(self._deepest(x_pose, near, idle) if deep else None)
             for _ in range(s.combinations(n_payloads)):
                 x = x_pose.copy()
                 contacts = list(palm)
