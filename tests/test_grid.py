@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from cxopt.cli import main
+from cxopt.cli.grid import format_summary
 from cxopt.cxspace import CXSpace
 from cxopt.grasp import read_grasps
 from cxopt.grid.axes import GridAxes, parse_resolution
@@ -203,3 +204,52 @@ def test_budget_stops_the_grid_with_a_one_line_error(capsys):
     assert dict(e.value.stages)["boundary thumb"] > 0       # what was done before stopping
     assert main(["grid", "paper_utah_mit_sphere", "--max-cells", "50", "--no-figures"]) == 1
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+def test_cli_grid_says_how_many_written_grasps_pass_verification(tmp_path, capsys):
+    """The summary counts the written grasps that pass verification and gives the best verified
+    Q, consistent with the grasp file (at 15 values per joint a few of the 175 pass)."""
+    out = tmp_path / "g.json"
+    assert main(["grid", "paper_utah_mit_sphere", "--resolution", "15", "--sets", "paper", "--out", str(out),
+                 "--no-figures", "--json", "--top", "0", "--quiet"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    grasps = read_grasps(out)
+    passed = [g for g in grasps if g.verification["passed"]]
+    assert d["written"] == len(grasps) and d["verified"] == len(passed) > 0
+    assert d["best_verified_q"] == max(g.quality["value"] for g in passed) < d["best_q"]
+    pens = [1e3 * g.verification["max_penetration"] for g in grasps]
+    assert d["penetration_mm"] == pytest.approx([min(pens), max(pens)])
+    assert d["best_fails"] == grasps[0].verification["reasons"][0]      # the best node penetrates
+    text = format_summary(d)
+    assert f"verified on exact geometry: {len(passed)} of {len(grasps)}" in text
+    assert f"best verified q1_forces: {d['best_verified_q']:.4f}" in text
+
+
+def test_cli_grid_with_no_verified_grasp_says_so(tmp_path, capsys):
+    assert main(["grid", "paper_utah_mit_sphere", "--resolution", "10", "--sets", "paper",
+                 "--out", str(tmp_path / "g.json"), "--no-figures", "--quiet"]) == 0
+    text = capsys.readouterr().out
+    assert "best q1_forces: 0.4275 (grid node)" in text          # results/paper_reproduction.md
+    assert "verified on exact geometry: 0 of 10" in text and "none passes" in text
+    assert "the best grid grasp is not verified: penetration" in text
+
+
+def test_grasp_figures_say_when_the_shown_grasp_is_not_verified(tmp_path, monkeypatch):
+    import cxopt.grid.figures as figures
+
+    inst = load_instance("paper_utah_mit_sphere")
+    run = run_grid(inst, [15] * 4, sets="paper")
+    grasps = grid_grasps(run, top=None)
+    ok = next(i for i, g in enumerate(grasps) if g.verification["passed"])
+    # verified here when not given: the same as the written grasps' verification
+    keys = ("passed", "max_penetration", "reasons")
+    assert [{k: v[k] for k in keys} for v in figures.verifications_of(run, ok + 1)] == \
+        [{k: g.verification[k] for k in keys} for g in grasps[:ok + 1]]
+    titles = []
+    monkeypatch.setattr(figures, "grasp_3d", lambda *a, title="", **k: titles.append(title))
+    monkeypatch.setattr(figures, "top_grasps", lambda *a, **k: tmp_path / "top.png")
+    figures.write_figures(run, tmp_path, verifications=[g.verification for g in grasps[:1]])
+    reason = grasps[0].verification["reasons"][0]
+    assert titles == [f"paper_utah_mit_sphere: best grid grasp, Q = {run.quality[run.order[0]]:.4f}"
+                      f"\nnot verified: {reason}"]
+    assert figures._unverified(grasps[ok].verification) == ""

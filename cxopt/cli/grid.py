@@ -48,7 +48,22 @@ def _int(text: str, key: str, lo: int) -> int:
     return v
 
 
-def summary(run, out: Path | None, figures: list[Path], total: float) -> dict:
+def verified_summary(grasps) -> dict:
+    """How the written grasps fare on exact geometry: ``written``, ``verified`` (passing),
+    ``best_verified_q`` (None if none passes), the ``penetration_mm`` range [min, max] of the
+    written grasps (None if none is written) and ``best_fails``, the first reason the best
+    one fails verification (None if it passes)."""
+    passed = [g for g in grasps if g.verification.get("passed")]
+    pens = [1e3 * float(g.verification.get("max_penetration", 0.0)) for g in grasps]
+    return {"written": len(grasps), "verified": len(passed),
+            "best_verified_q": max((float(g.quality["value"]) for g in passed), default=None),
+            "penetration_mm": [min(pens), max(pens)] if pens else None,
+            "best_fails": (grasps[0].verification.get("reasons") or ["?"])[0]
+            if grasps and not grasps[0].verification.get("passed") else None}
+
+
+def summary(run, out: Path | None, figures: list[Path], total: float, grasps=()) -> dict:
+    """The run's counts and times, and (``grasps``: the written ones) how many pass verification."""
     inst = run.instance
     best = int(run.order[0]) if len(run.survivors) else None
     return {
@@ -59,6 +74,7 @@ def summary(run, out: Path | None, figures: list[Path], total: float) -> dict:
                        "evaluated": s.evaluated, "time": s.time} for s in run.subspaces],
         "largest_subspace": max((s.dim for s in run.subspaces), default=0),
         "best_q": float(run.quality[best]) if best is not None else None,
+        **verified_summary(grasps),
         "times": run.times, "total_time": total,
         "out": str(out) if out else None, "figures": [str(f) for f in figures],
     }
@@ -76,7 +92,15 @@ def format_summary(d: dict) -> str:
     for name, n in d["stages"].items():
         lines.append(f"  {name:<40} {n:>10}")
     bq = d["best_q"]
-    lines.append(f"best {d['measure']}: {bq:.4f}" if bq is not None else "no candidate survived")
+    lines.append(f"best {d['measure']}: {bq:.4f} (grid node)" if bq is not None else "no candidate survived")
+    if d.get("written"):
+        lo, hi = d["penetration_mm"]
+        bv = d["best_verified_q"]
+        lines.append(f"written grasps verified on exact geometry: {d['verified']} of {d['written']} "
+                     f"(max penetration {lo:.2f}-{hi:.2f} mm); " +
+                     (f"best verified {d['measure']}: {bv:.4f}" if bv is not None else "none passes"))
+        if d["best_fails"]:
+            lines.append(f"the best grid grasp is not verified: {d['best_fails']}")
     lines.append(f"time {d['total_time']:.2f} s")
     if d["out"]:
         lines.append(f"wrote {d['out']}")
@@ -121,7 +145,7 @@ def run(args) -> int:
     figures = []
     if figure_dir is not None:
         with writing(figure_dir, "--figures"):
-            figures = write_figures(result, figure_dir)
-    d = summary(result, out, figures, time.perf_counter() - t0)
+            figures = write_figures(result, figure_dir, verifications=[g.verification for g in grasps])
+    d = summary(result, out, figures, time.perf_counter() - t0, grasps)
     print(json.dumps(d, indent=1) if args.json else format_summary(d))
     return 0

@@ -228,11 +228,35 @@ def grasp_3d(instance, cfg, contacts, path: Path | None = None, title: str = "",
     return ax
 
 
-def top_grasps(run: GridRun, path: Path, k: int = 10, view=(18, -70)) -> Path:
-    """The ``k`` best configurations side by side (to judge them by eye, as the paper did)."""
+def verifications_of(run: GridRun, k: int, known: list[dict] | None = None) -> list[dict]:
+    """The verification dicts (``passed``, ``max_penetration`` [m], ``reasons``) of the ``k``
+    best survivors, best first: ``known`` ones (e.g. of the written grasps) as given, the rest
+    verified on exact geometry here."""
+    from ..cxspace import CXSpace
+    from ..sets.verify import Verifier
+
+    out = list(known or [])[:k]
+    order = run.order[:k]
+    if len(out) < len(order):
+        space, verifier = CXSpace(run.instance), Verifier(run.instance)
+        out += [verifier.verify(space.point(run.x_of(int(run.survivors[s_i])))).to_dict()
+                for s_i in order[len(out):]]
+    return out
+
+
+def _unverified(ver: dict) -> str:
+    """A second title line ``not verified: <first reason>`` for a failed verification, else ``""``."""
+    return "" if ver.get("passed") else f"\nnot verified: {(ver.get('reasons') or ['?'])[0]}"
+
+
+def top_grasps(run: GridRun, path: Path, k: int = 10, view=(18, -70),
+               verifications: list[dict] | None = None) -> Path:
+    """The ``k`` best configurations side by side (to judge them by eye, as the paper did);
+    a configuration that fails verification (``verifications``, best first) is titled so."""
     from ..cxspace import CXSpace
     space = CXSpace(run.instance)
     order = run.order[:k]
+    verifications = verifications_of(run, k, verifications)
     cols = min(5, max(1, len(order)))
     rows = max(1, math.ceil(len(order) / cols))
     fig = plt.figure(figsize=(3.2 * cols, 3.4 * rows))
@@ -240,7 +264,9 @@ def top_grasps(run: GridRun, path: Path, k: int = 10, view=(18, -70)) -> Path:
         ax = fig.add_subplot(rows, cols, i + 1, projection="3d")
         cfg = space.point(run.x_of(int(run.survivors[s_i])))
         cs = [c.contact(run.instance.payloads[c.payload].name) for c in run.contacts[s_i]]
-        grasp_3d(run.instance, cfg, cs, title=f"#{i + 1}  Q = {run.quality[s_i]:.3f}", ax=ax, around_payload=0.03)
+        mark = "" if verifications[i].get("passed") else "  (not verified)"
+        grasp_3d(run.instance, cfg, cs, title=f"#{i + 1}  Q = {run.quality[s_i]:.3f}{mark}", ax=ax,
+                 around_payload=0.03)
         ax.view_init(*view)
         ax.set_xticklabels([]), ax.set_yticklabels([]), ax.set_zticklabels([])
         ax.set_xlabel(""), ax.set_ylabel(""), ax.set_zlabel("")
@@ -250,9 +276,11 @@ def top_grasps(run: GridRun, path: Path, k: int = 10, view=(18, -70)) -> Path:
     return path
 
 
-def write_figures(run: GridRun, directory: Path, top: int = 10) -> list[Path]:
+def write_figures(run: GridRun, directory: Path, top: int = 10, verifications: list[dict] | None = None) -> list[Path]:
     """Every figure of a run into ``directory``: fig1_<finger>.png …, fig3_<a>_<b>.png,
-    fig4_quality.png, fig6_contacts.png, best_grasp.png, top_grasps.png."""
+    fig4_quality.png, fig6_contacts.png, best_grasp.png, top_grasps.png. The grasp figures say
+    which shown configuration fails verification on exact geometry (``verifications``: those of
+    the best survivors, best first, as known; the rest are verified here)."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     out = []
@@ -269,7 +297,9 @@ def write_figures(run: GridRun, directory: Path, top: int = 10) -> list[Path]:
         s_i = int(run.order[0])
         cfg = CXSpace(run.instance).point(run.x_of(int(run.survivors[s_i])))
         cs = [c.contact(run.instance.payloads[c.payload].name) for c in run.contacts[s_i]]
+        verifications = verifications_of(run, top, verifications)
         out.append(grasp_3d(run.instance, cfg, cs, directory / "best_grasp.png",
-                            title=f"{run.instance.name}: best grid grasp, Q = {run.quality[s_i]:.4f}"))
-        out.append(top_grasps(run, directory / "top_grasps.png", k=top))
+                            title=f"{run.instance.name}: best grid grasp, Q = {run.quality[s_i]:.4f}"
+                                  f"{_unverified(verifications[0])}"))
+        out.append(top_grasps(run, directory / "top_grasps.png", k=top, verifications=verifications))
     return out
