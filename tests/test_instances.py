@@ -187,3 +187,22 @@ def test_a_free_payload_in_the_palm_everywhere_in_its_bounds_is_a_warning(write_
     # bounds that reach out of the palm (z up to 0.1): no warning, the solver can move the ball out
     out = load_instance(write_toml(text.replace(PAPER_PALM[0], PAPER_PALM[1] + bounds.format(z=0.1)), "out.toml"))
     assert overlaps(out) == ([], [])
+
+
+def test_a_mesh_payload_is_placed_by_its_file_origin_not_its_centroid(write_toml, tmp_path):
+    """instances/README.md: ``position`` places the mesh file's origin; the box written 40 mm
+    off its file's origin sits 40 mm from ``position``, and the origin itself lies outside it."""
+    import trimesh
+
+    from cxopt.cxspace import CXSpace
+
+    trimesh.creation.box(extents=[0.02, 0.02, 0.02]).apply_translation([0.04, 0, 0]).export(tmp_path / "off.obj")
+    inst = load_instance(write_toml(BASE.replace('shape = "sphere"\nradius = 0.03', 'shape = "mesh"\nfile = "off.obj"')))
+    shape = inst.payloads[0].shape
+    assert np.allclose(shape.vertices.mean(axis=0), [0.04, 0, 0], atol=1e-9)   # not re-centred
+    cfg = CXSpace(inst).point(CXSpace(inst).nominal())
+    M = cfg.payload_placement(0)
+    assert np.allclose(M.translation, [0.06, 0.0, 0.07])                     # = position
+    box_centre = M.act(np.array([0.04, 0.0, 0.0]))
+    assert shape.sd(M.actInv(box_centre)[None])[0] == pytest.approx(-0.01, abs=1e-6)
+    assert shape.sd(M.actInv(M.translation)[None])[0] == pytest.approx(0.03, abs=1e-6)  # origin outside

@@ -90,3 +90,31 @@ def test_the_check_accepts_every_shipped_urdf(capfd):
     for name in ("utah_mit", "allegro"):
         load_hand(name)
     assert capfd.readouterr().err == ""
+
+
+def test_a_link_mesh_is_its_convex_hull_to_the_nlp_and_its_triangles_to_coal(tmp_path):
+    """README "Hands": a relative mesh path resolves beside the URDF; the NLP's exact link shape
+    and its collision spheres cover the gap between two blocks of one mesh (its convex hull),
+    while coal (warm starter, grid, verifier) measures the triangles and finds the gap clear."""
+    import coal
+    import numpy as np
+    import trimesh
+
+    from cxopt.hand.spheres import sphere_sets
+    from cxopt.nlp.linkshapes import link_primitives
+
+    (tmp_path / "meshes").mkdir()
+    blocks = [trimesh.creation.box(extents=[0.008, 0.016, 0.03]).apply_translation([x, 0, 0.02]) for x in (-0.012, 0.012)]
+    trimesh.util.concatenate(blocks).export(tmp_path / "meshes" / "fork.stl")
+    hand = _hand(tmp_path, GOOD.replace('<sphere radius="0.008"/>', '<mesh filename="meshes/fork.stl"/>'))
+    gap = np.array([0.0, 0.0, 0.02])                        # between the blocks, in the link frame
+    (prim,) = link_primitives(hand)["dist"]
+    assert prim.shape.sd((prim.R.T @ (gap - prim.t))[None])[0] < -0.003      # inside the hull
+    spheres = sphere_sets(hand.model, hand.collision_model, max_error=0.002, cache=False)["dist"]
+    assert np.any(np.linalg.norm(spheres.centers - gap, axis=1) < spheres.radii)
+    (gid,) = hand.link_geometries["dist"]
+    obj = hand.collision_model.geometryObjects[gid]
+    M = obj.placement.actInv(pin.SE3(np.eye(3), gap))          # the gap point in the mesh frame
+    d = coal.distance(obj.geometry, coal.Transform3s(), coal.Sphere(0.001),
+                      coal.Transform3s(np.eye(3), M.translation), coal.DistanceRequest(), coal.DistanceResult())
+    assert d == pytest.approx(0.008 - 0.001, abs=1e-6)       # 8 mm to either block's inner face

@@ -72,13 +72,14 @@ def _read_tree(urdf: Path) -> UrdfTree:
     return UrdfTree(roots[0], parent, joint_of, jtype, limits)
 
 
-def _load_error(urdf: Path, message: str) -> HandError:
-    """Pinocchio's failure as a HandError; a missing mesh names its link."""
+def _load_error(urdf: Path, message: str, package_dirs: list[str]) -> HandError:
+    """Pinocchio's failure as a HandError; a missing mesh names its link and the folders
+    searched (Pinocchio looks a relative or ``package://`` mesh path up in ``package_dirs``)."""
     missing = re.fullmatch(r"Mesh (.+) could not be found\.?", message.strip())
     link = missing and mesh_link(ET.parse(urdf).getroot(), missing.group(1))
     if link:
-        return HandError(urdf, f"link {link}", f"mesh file {missing.group(1)!r} not found (a relative path "
-                         f"is taken from the URDF's folder {urdf.parent})")
+        return HandError(urdf, f"link {link}", f"mesh file {missing.group(1)!r} not found (looked up in "
+                         f"{', '.join(package_dirs)})")
     return HandError(urdf, "", f"Pinocchio cannot load it ({message})")
 
 
@@ -126,7 +127,7 @@ class HandModel:
                     str(self.urdf_path), package_dirs=package_dirs,
                     geometry_types=[pin.GeometryType.COLLISION])
         except (RuntimeError, ValueError) as exc:
-            raise _load_error(self.urdf_path, str(exc)) from None
+            raise _load_error(self.urdf_path, str(exc), package_dirs) from None
         self.root = spec.root or self._tree.root
         if self.root != self._tree.root:
             raise HandError(spec.source, "root", f"{self.root!r} is not the URDF's root link {self._tree.root!r}")
