@@ -92,10 +92,10 @@ def test_the_check_accepts_every_shipped_urdf(capfd):
     assert capfd.readouterr().err == ""
 
 
-def test_a_link_mesh_is_its_convex_hull_to_the_nlp_and_its_triangles_to_coal(tmp_path):
-    """README "Hands": a relative mesh path resolves beside the URDF; the NLP's exact link shape
-    and its collision spheres cover the gap between two blocks of one mesh (its convex hull),
-    while coal (warm starter, grid, verifier) measures the triangles and finds the gap clear."""
+def test_a_link_mesh_is_its_convex_hull_to_the_nlp_and_to_coal(tmp_path):
+    """README "Hands": a relative mesh path resolves beside the URDF; the NLP's exact link shape,
+    its collision spheres and coal's geometry (warm starter, grid, verifier) all cover the gap
+    between two blocks of one mesh: its convex hull."""
     import coal
     import numpy as np
     import trimesh
@@ -117,4 +117,5 @@ def test_a_link_mesh_is_its_convex_hull_to_the_nlp_and_its_triangles_to_coal(tmp
     M = obj.placement.actInv(pin.SE3(np.eye(3), gap))          # the gap point in the mesh frame
     d = coal.distance(obj.geometry, coal.Transform3s(), coal.Sphere(0.001),
                       coal.Transform3s(np.eye(3), M.translation), coal.DistanceRequest(), coal.DistanceResult())
-    assert d == pytest.approx(0.008 - 0.001, abs=1e-6)       # 8 mm to either block's inner face
+    assert isinstance(obj.geometry, coal.ConvexBase)
+    assert d == pytest.approx(-0.008 - 0.001, abs=1e-6)      # 8 mm inside the hull's nearest face (y = -8 mm)

@@ -83,6 +83,19 @@ def _load_error(urdf: Path, message: str, package_dirs: list[str]) -> HandError:
     return HandError(urdf, "", f"Pinocchio cannot load it ({message})")
 
 
+def _meshes_as_hulls(collision_model) -> None:
+    """Replace every link mesh (a coal BVH of triangles) by its convex hull, in place: the NLP
+    models a link mesh as its hull, so the exact checks (warm starter, grid, verifier) do too.
+    coal's distance to triangles misses a payload inside a closed mesh and underestimates deep
+    penetrations; to the hull it is a signed distance (MuJoCo, too, collides a mesh as its hull)."""
+    import coal
+
+    for go in collision_model.geometryObjects:
+        if isinstance(go.geometry, coal.BVHModelBase):
+            go.geometry.buildConvexHull(False, "Qt")
+            go.geometry = go.geometry.convex
+
+
 @lru_cache(maxsize=32)
 def _tree_of(urdf: str, mtime: float) -> UrdfTree:
     return _read_tree(Path(urdf))
@@ -128,6 +141,7 @@ class HandModel:
                     geometry_types=[pin.GeometryType.COLLISION])
         except (RuntimeError, ValueError) as exc:
             raise _load_error(self.urdf_path, str(exc), package_dirs) from None
+        _meshes_as_hulls(self.collision_model)
         self.root = spec.root or self._tree.root
         if self.root != self._tree.root:
             raise HandError(spec.source, "root", f"{self.root!r} is not the URDF's root link {self._tree.root!r}")

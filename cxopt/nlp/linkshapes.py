@@ -38,7 +38,7 @@ def _shape_of(geometry):
         return Box(np.asarray(geometry.halfSide, float))
     if isinstance(geometry, coal.Cylinder):
         return Cylinder(geometry.radius, geometry.halfLength)
-    if isinstance(geometry, coal.Convex):
+    if isinstance(geometry, coal.ConvexBase):     # a link mesh, as its hull (cxopt.hand.model)
         return ConvexPolytope(np.asarray(geometry.points(), float))
     if hasattr(geometry, "vertices"):
         return ConvexPolytope(np.asarray(geometry.vertices(), float))
