@@ -127,6 +127,17 @@ def _joint_problem(el: ET.Element, links: set[str]) -> str | None:
     return _origin_problem(el) or _vector_problem(el.find("axis"), "xyz")
 
 
+def _unique_name(urdf: Path, el: ET.Element, seen: set[str]) -> str:
+    """``el``'s name attribute, added to ``seen``; a HandError if it has none or ``seen`` has it."""
+    name = el.get("name")
+    if not name:
+        raise HandError(urdf, el.tag, f"a <{el.tag}> has no name attribute")
+    if name in seen:
+        raise HandError(urdf, f"{el.tag} {name}", "defined twice")
+    seen.add(name)
+    return name
+
+
 def check_urdf_xml(urdf: Path, robot: ET.Element) -> None:
     """Raise :class:`HandError` naming ``urdf``, the element and the problem for what urdfdom
     would reject (or silently drop) in the parsed ``robot`` element: missing or duplicate names,
@@ -139,12 +150,7 @@ def check_urdf_xml(urdf: Path, robot: ET.Element) -> None:
         raise HandError(urdf, "robot", "needs a name attribute")
     links: set[str] = set()
     for el in robot.findall("link"):
-        name = el.get("name")
-        if not name:
-            raise HandError(urdf, "link", "a <link> has no name attribute")
-        if name in links:
-            raise HandError(urdf, f"link {name}", "defined twice")
-        links.add(name)
+        name = _unique_name(urdf, el, links)
         for part in el:
             problem = (_geometry_problem(part) if part.tag in ("collision", "visual") else
                        _inertial_problem(part) if part.tag == "inertial" else None)
@@ -153,12 +159,7 @@ def check_urdf_xml(urdf: Path, robot: ET.Element) -> None:
     joints: set[str] = set()
     parent: dict[str, str] = {}
     for el in robot.findall("joint"):
-        name = el.get("name")
-        if not name:
-            raise HandError(urdf, "joint", "a <joint> has no name attribute")
-        if name in joints:
-            raise HandError(urdf, f"joint {name}", "defined twice")
-        joints.add(name)
+        name = _unique_name(urdf, el, joints)
         problem = _joint_problem(el, links)
         if problem:
             raise HandError(urdf, f"joint {name}", problem)
