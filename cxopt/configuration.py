@@ -41,6 +41,11 @@ class Configuration:
         """Placement of payload ``index`` in the hand root frame."""
         return placement(*self.poses[index])
 
+    def payload_center(self, index: int) -> np.ndarray:
+        """Centre of mass [m] shape=(3,) of payload ``index`` in the hand root frame: the
+        torque reference of the grasp's quality and loads (its origin for a symmetric primitive)."""
+        return payload_center(self.instance.payloads[index].shape, self.payload_placement(index))
+
     def obstacle_placement(self, index: int) -> pin.SE3:
         """Placement of obstacle ``index`` in the hand root frame (its pose composed with the
         placement of the payload it is fixed to, or alone when it is fixed to the hand)."""
@@ -65,3 +70,8 @@ def placement(t, quat) -> pin.SE3:
     """``pin.SE3`` of position ``t`` [m] and quaternion ``quat`` [w, x, y, z] (normalised)."""
     w, x, y, z = quat
     return pin.SE3(pin.Quaternion(w, x, y, z).normalized().toRotationMatrix(), np.asarray(t, dtype=float))
+
+
+def payload_center(shape, M: pin.SE3) -> np.ndarray:
+    """Centre of mass [m] shape=(3,) of ``shape`` placed at ``M`` (hand root frame)."""
+    return np.asarray(M.act(np.asarray(shape.center_of_mass, dtype=float)), dtype=float)

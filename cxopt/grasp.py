@@ -303,7 +303,8 @@ def make_grasp(cfg, contacts: list[Contact], quality: dict, verification: dict, 
                           "position": list(map(float, M.translation)), "quaternion": [float(w), float(x), float(y), float(z)]})
     quality = dict(quality)
     if "measure" in quality:      # what an outside check needs to compute the same number
-        quality.update(friction_edges=int(inst.friction_edges), torque_about="payload origin",
+        quality.update(friction_edges=int(inst.friction_edges), torque_about="payload centre of mass",
+                       centers=[cfg.payload_center(j).tolist() for j in range(len(inst.payloads))],
                        torque_scale=[inst.torque_length(p) for p in inst.payloads])
     th = inst.thresholds
     verification = {**verification, "tolerances": {

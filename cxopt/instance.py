@@ -135,8 +135,8 @@ class Instance:
 
     def torque_length(self, payload: Payload) -> float:
         """Q1's torque scale L [m] for ``payload``: the instance's ``torque_scale``, else the
-        payload's bounding radius."""
-        return float(self.torque_scale if self.torque_scale is not None else payload.shape.bounding_radius)
+        payload's radius about its centre of mass (:attr:`~cxopt.geometry.shape.Shape.center_radius`)."""
+        return float(self.torque_scale if self.torque_scale is not None else payload.shape.center_radius)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -177,6 +177,22 @@ class ConvexPolytope(Shape):
         return coal.Convex(pts, tris)
 
     @property
+    def center_of_mass(self) -> np.ndarray:
+        """The solid's centroid [m] shape=(3,): tetrahedra from the vertex mean to each
+        (outward) triangle, weighted by volume."""
+        c = self.vertices.mean(axis=0)
+        v0, v1, v2 = (self.vertices[self.triangles[:, k]] - c for k in range(3))
+        vol = np.einsum("ij,ij->i", v0, np.cross(v1, v2))
+        m = c + (vol[:, None] * (v0 + v1 + v2)).sum(axis=0) / (4.0 * vol.sum())
+        return np.zeros(3) if np.linalg.norm(m) < 1e-9 else m
+
+    @property
+    def center_radius(self) -> float:
+        """Radius [m] of a ball about :attr:`center_of_mass` that contains the polytope."""
+        c = self.center_of_mass
+        return self.bounding_radius if not c.any() else float(np.linalg.norm(self.vertices - c, axis=1).max())
+
+    @property
     def bounding_radius(self) -> float:
         return float(np.linalg.norm(self.vertices, axis=1).max())
 

@@ -48,6 +48,18 @@ class Shape(ABC):
     def bounding_radius(self) -> float:
         """Radius [m] of a ball about the local origin that contains the shape."""
 
+    @property
+    def center_of_mass(self) -> np.ndarray:
+        """Centre of mass [m] shape=(3,) of the shape as a uniform solid, in its local frame:
+        the origin for the shapes symmetric about it (sphere, box, cylinder, capsule, ellipsoid)."""
+        return np.zeros(3)
+
+    @property
+    def center_radius(self) -> float:
+        """Radius [m] of a ball about :attr:`center_of_mass` that contains the shape (Q1's
+        default torque scale)."""
+        return self.bounding_radius
+
     @abstractmethod
     def to_dict(self) -> dict:
         """Grasp-file fields of the shape: ``shape``, ``size`` (and ``vertices``/``mesh``/``scale``)."""

@@ -23,6 +23,7 @@ from itertools import combinations
 
 import numpy as np
 
+from ..configuration import payload_center
 from ..errors import CxoptError
 from ..sets.contacts import ContactFinder, LinkDistance
 from ..sets.joint_limits import JointLimits
@@ -336,7 +337,7 @@ def run_grid(instance, counts: list[int] | None = None, *, sets: str = "all", ma
         found = [d for t_i in range(len(active)) for d in contacts_of_row(t_i, int(rows[cand, t_i]))]
         pid = pose_cell_id(cand)
         found += contacts_of_pose(pid)
-        centers = [np.asarray(M.translation) for M in placements[pid][1]]
+        centers = [payload_center(p.shape, M) for p, M in zip(instance.payloads, placements[pid][1])]
         quality[s_i] = qset.of_contacts(found, centers)
         contacts.append(found)
     times["quality"] = time.perf_counter() - t0

@@ -138,7 +138,7 @@ class WrenchSurrogate:
                                       ca.mtimes(D, a), ca.mtimes(G, a), a, None))
         L = [inst.torque_length(p) for p in inst.payloads]
         mu = inst.friction * math.cos(math.pi / inst.friction_edges)
-        return cls(d, u, s, w, list(candidates), slots, mu, L, float(cone_epsilon), [t for _, t in sym.poses])
+        return cls(d, u, s, w, list(candidates), slots, mu, L, float(cone_epsilon), _centres(inst, sym.poses))
 
     @property
     def bound(self) -> bool:
@@ -230,3 +230,13 @@ class WrenchSurrogate:
         """Ψ_Q≥Qmin in the sets' sign convention: Q_min − σ_j ≤ 0 inside, per payload."""
         n = self.s.numel()
         return Rows.of([q_min - self.value(j) for j in range(n)], [str(j) for j in range(n)])
+
+
+def _centres(instance, poses) -> list:
+    """Each payload's centre of mass in the root frame (SX (3, 1)), the torque reference: its
+    position t, plus R·c when its shape's centre of mass c is off its origin (a mesh)."""
+    out = []
+    for p, (R, t) in zip(instance.payloads, poses):
+        c = np.asarray(p.shape.center_of_mass, dtype=float)
+        out.append(t + ca.mtimes(R, ca.DM(c)) if c.any() else t)
+    return out

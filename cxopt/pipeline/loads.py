@@ -55,7 +55,7 @@ def grasp_loads(instance, cfg, contacts, *, force_closure: bool = False) -> dict
                 f[g] = fg / len(g)
             return f.tolist()
 
-        center = np.asarray(cfg.payload_placement(j).translation)
+        center = cfg.payload_center(j)
         weight = {}
         for axis, g in AXES.items():
             res = solve_loads(pts, nrm, instance.friction, center,

@@ -206,8 +206,7 @@ class WarmStarter:
                 if any(p.contains(cfg) for p in self.pairs):
                     continue
                 found = [self.finder.link_distance(cfg, d.link, d.payload) for d in contacts]
-                centers = [np.asarray(cfg.payload_placement(j).translation)
-                           for j in range(len(self.instance.payloads))]
+                centers = [cfg.payload_center(j) for j in range(len(self.instance.payloads))]
                 out.append((x, tuple(found), self.quality.wrenches(found, centers)))
         return self._best(out, k)
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..configuration import payload_center, placement
 from ..quality.q1 import primitive_wrenches, q1_of_wrenches, q1_upper_bound, unit_directions
 from .base import CXSet
 from .contacts import ContactFinder, LinkDistance
@@ -39,8 +40,8 @@ class QualityAtLeast(CXSet):
 
     def wrenches(self, found: list[LinkDistance], centers: list[np.ndarray] | None = None) -> list[np.ndarray]:
         """Primitive wrenches per payload (:func:`~cxopt.quality.q1.primitive_wrenches` of its
-        contacts, shape=(N·m, d); shape=(0, d) without contacts); ``centers`` [m] the payload
-        origins (the nominal ones if None)."""
+        contacts, shape=(N·m, d); shape=(0, d) without contacts); ``centers`` [m] the payloads'
+        centres of mass, the torque references (at the nominal poses if None)."""
         inst = self.instance
         d = 3 if self.measure == "q1_forces" else 6
         out = []
@@ -49,7 +50,7 @@ class QualityAtLeast(CXSet):
             if not mine:
                 out.append(np.zeros((0, d)))
                 continue
-            center = p.position if centers is None else centers[j]
+            center = payload_center(p.shape, placement(p.position, p.quaternion)) if centers is None else centers[j]
             L = inst.torque_length(p)
             out.append(primitive_wrenches(np.array([c.point for c in mine]), -np.array([c.normal for c in mine]),
                                           inst.friction, np.asarray(center, float), n_edges=inst.friction_edges,
@@ -68,13 +69,13 @@ class QualityAtLeast(CXSet):
         return float(min(q1_upper_bound(W, self._directions) for W in wrenches))
 
     def of_contacts(self, found: list[LinkDistance], centers: list[np.ndarray] | None = None) -> float:
-        """Q of given contacts; ``centers`` [m] the payload origins (the nominal ones if None)."""
+        """Q of given contacts; ``centers`` [m] the payloads' centres of mass (nominal if None)."""
         return self.of_wrenches(self.wrenches(found, centers))
 
     def value(self, cfg) -> float:
         """Q at ``cfg``."""
         found = self.finder.contacts(cfg, self.tolerance)
-        centers = [np.asarray(cfg.payload_placement(j).translation) for j in range(len(self.instance.payloads))]
+        centers = [cfg.payload_center(j) for j in range(len(self.instance.payloads))]
         return self.of_contacts(found, centers)
 
     def contains(self, cfg) -> bool:

@@ -10,8 +10,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import numpy as np
-
 from .collection import instance_sets
 from .contacts import ContactFinder, LinkDistance
 from .joint_limits import JointLimits
@@ -91,7 +89,7 @@ class Verifier:
         if touching:
             bad = sorted({d.link for d in touching})
             fail("contact_link", f"contact on links not allowed to touch: {', '.join(bad)}")
-        centers = [np.asarray(cfg.payload_placement(j).translation) for j in range(len(inst.payloads))]
+        centers = [cfg.payload_center(j) for j in range(len(inst.payloads))]
         q = self.quality.of_contacts(found, centers)
         if not q > 0.0:
             fail("quality", f"no force closure ({inst.quality_measure} = 0)")
