@@ -276,7 +276,7 @@ def _pinch(gap):
     ball = NS(name="ball", mass=0.1, shape=NS(bounding_radius=R))
     inst = NS(payloads=[ball], friction=0.5, friction_edges=8, torque_scale=None,
               thresholds=NS(contact_tolerance=1e-3), torque_length=lambda p: p.shape.bounding_radius)
-    cfg = NS(payload_placement=lambda j: NS(translation=np.zeros(3)))
+    cfg = NS(payload_center=lambda j: np.zeros(3))
     return inst, cfg, contacts
 
 
