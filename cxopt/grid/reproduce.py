@@ -31,7 +31,7 @@ from .search import GridRun, run_grid
 from .variants import instance_variant
 
 INSTANCE = "paper_utah_mit_sphere"
-COMMAND = "/work/venv/bin/python -m cxopt.grid.reproduce"
+COMMAND = "python -m cxopt.grid.reproduce"
 # the paper's numbers (sec. V): thumb = f0, index = f1
 PAPER = {"cells of thumb": 100, "cells of index": 100, "boundary thumb": 17, "boundary index": 13,
          "every active finger on its boundary": 221, "free of self-collision": 188, "with Q = 0": 31}

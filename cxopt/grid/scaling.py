@@ -21,7 +21,7 @@ import tempfile
 import time
 from pathlib import Path
 
-COMMAND = "/work/venv/bin/python -m cxopt.grid.scaling"
+COMMAND = "python -m cxopt.grid.scaling"
 PITCH = ("proximal", "medial", "distal")
 # name -> (fingers, joints per finger (suffixes), free ball components)
 CASES = {
