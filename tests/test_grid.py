@@ -222,7 +222,7 @@ def test_cli_grid_says_how_many_written_grasps_pass_verification(tmp_path, capsy
     assert d["best_fails"] == grasps[0].verification["reasons"][0]      # the best node penetrates
     text = format_summary(d)
     assert f"verified on exact geometry: {len(passed)} of {len(grasps)}" in text
-    assert f"best verified q1_forces: {d['best_verified_q']:.4f}" in text
+    assert f"best verified q1_forces: {d['best_verified_q']:.4f} (the grid's value)" in text
 
 
 def test_cli_grid_with_no_verified_grasp_says_so(tmp_path, capsys):

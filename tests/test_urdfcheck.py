@@ -119,3 +119,38 @@ def test_a_link_mesh_is_its_convex_hull_to_the_nlp_and_to_coal(tmp_path):
                       coal.Transform3s(np.eye(3), M.translation), coal.DistanceRequest(), coal.DistanceResult())
     assert isinstance(obj.geometry, coal.ConvexBase)
     assert d == pytest.approx(-0.008 - 0.001, abs=1e-6)      # 8 mm inside the hull's nearest face (y = -8 mm)
+
+
+def test_a_flat_link_mesh_is_one_hand_error(tmp_path):
+    """A mesh without volume has no convex hull (coal's hull builder would crash on it)."""
+    import trimesh
+
+    (tmp_path / "meshes").mkdir()
+    square = trimesh.Trimesh([[0, 0, 0], [0.01, 0, 0], [0.01, 0.01, 0], [0, 0.01, 0]], [[0, 1, 2], [0, 2, 3]])
+    square.export(tmp_path / "meshes" / "flat.stl")
+    with pytest.raises(HandError) as err:
+        _hand(tmp_path, GOOD.replace('<sphere radius="0.008"/>', '<mesh filename="meshes/flat.stl"/>'))
+    assert err.value.key == "link dist" and "no convex hull" in err.value.problem
+
+
+def test_stderr_is_captured_only_in_the_main_thread(tmp_path):
+    """fd 2 is the process's: another thread's load runs uncaptured, fd 2 untouched."""
+    import os
+    import threading
+
+    urdf = tmp_path / "h.urdf"
+    urdf.write_text(GOOD)
+    before = os.fstat(2).st_ino
+    seen = []
+
+    def load():
+        with urdfdom_quiet(urdf):
+            seen.append(os.fstat(2).st_ino)
+
+    t = threading.Thread(target=load)
+    t.start()
+    t.join()
+    assert seen == [before] and os.fstat(2).st_ino == before
+    with urdfdom_quiet(urdf):
+        assert os.fstat(2).st_ino != before                # the main thread captures
+    assert os.fstat(2).st_ino == before

@@ -50,7 +50,8 @@ def _int(text: str, key: str, lo: int) -> int:
 
 def verified_summary(grasps) -> dict:
     """How the written grasps fare on exact geometry: ``written``, ``verified`` (passing),
-    ``best_verified_q`` (None if none passes), the ``penetration_mm`` range [min, max] of the
+    ``best_verified_q`` (the grid's own Q, at its contacts, of the best grasp that passes; None
+    if none passes), the ``penetration_mm`` range [min, max] of the
     written grasps (None if none is written) and ``best_fails``, the first reason the best
     one fails verification (None if it passes)."""
     passed = [g for g in grasps if g.verification.get("passed")]
@@ -98,7 +99,7 @@ def format_summary(d: dict) -> str:
         bv = d["best_verified_q"]
         lines.append(f"written grasps verified on exact geometry: {d['verified']} of {d['written']} "
                      f"(max penetration {lo:.2f}-{hi:.2f} mm); " +
-                     (f"best verified {d['measure']}: {bv:.4f}" if bv is not None else "none passes"))
+                     (f"best verified {d['measure']}: {bv:.4f} (the grid's value)" if bv is not None else "none passes"))
         if d["best_fails"]:
             lines.append(f"the best grid grasp is not verified: {d['best_fails']}")
     lines.append(f"time {d['total_time']:.2f} s")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+from functools import cached_property
 from pathlib import Path
 
 import casadi as ca
@@ -315,14 +316,14 @@ class TriangleMesh(Shape):
     def bounding_radius(self) -> float:
         return float(np.linalg.norm(self.vertices, axis=1).max())
 
-    @property
+    @cached_property
     def center_of_mass(self) -> np.ndarray:
         """The enclosed solid's centroid [m] shape=(3,), in the file's frame (not its origin
         unless the mesh is centred there; within 1 nm of it, the origin exactly)."""
         c = np.asarray(self.mesh.center_mass, dtype=float)
         return np.zeros(3) if np.linalg.norm(c) < 1e-9 else c
 
-    @property
+    @cached_property
     def center_radius(self) -> float:
         """Radius [m] of a ball about :attr:`center_of_mass` that contains the mesh."""
         c = self.center_of_mass

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import casadi as ca
 import numpy as np
 
@@ -176,7 +178,7 @@ class ConvexPolytope(Shape):
             tris.append(coal.Triangle(int(t[0]), int(t[1]), int(t[2])))
         return coal.Convex(pts, tris)
 
-    @property
+    @cached_property
     def center_of_mass(self) -> np.ndarray:
         """The solid's centroid [m] shape=(3,): tetrahedra from the vertex mean to each
         (outward) triangle, weighted by volume."""
@@ -186,7 +188,7 @@ class ConvexPolytope(Shape):
         m = c + (vol[:, None] * (v0 + v1 + v2)).sum(axis=0) / (4.0 * vol.sum())
         return np.zeros(3) if np.linalg.norm(m) < 1e-9 else m
 
-    @property
+    @cached_property
     def center_radius(self) -> float:
         """Radius [m] of a ball about :attr:`center_of_mass` that contains the polytope."""
         c = self.center_of_mass

@@ -83,17 +83,32 @@ def _load_error(urdf: Path, message: str, package_dirs: list[str]) -> HandError:
     return HandError(urdf, "", f"Pinocchio cannot load it ({message})")
 
 
-def _meshes_as_hulls(collision_model) -> None:
+def _meshes_as_hulls(model, collision_model, urdf: Path) -> None:
     """Replace every link mesh (a coal BVH of triangles) by its convex hull, in place: the NLP
     models a link mesh as its hull, so the exact checks (warm starter, grid, verifier) do too.
     coal's distance to triangles misses a payload inside a closed mesh and underestimates deep
-    penetrations; to the hull it is a signed distance (MuJoCo, too, collides a mesh as its hull)."""
+    penetrations; to the hull it is a signed distance (MuJoCo, too, collides a mesh as its hull).
+    A flat mesh (no volume, so no hull) is a :class:`HandError` naming its link."""
     import coal
+    from scipy.spatial import ConvexHull, QhullError
 
     for go in collision_model.geometryObjects:
-        if isinstance(go.geometry, coal.BVHModelBase):
-            go.geometry.buildConvexHull(False, "Qt")
-            go.geometry = go.geometry.convex
+        if not isinstance(go.geometry, coal.BVHModelBase):
+            continue
+        V = np.asarray(go.geometry.vertices(), dtype=float)
+        try:
+            hull = ConvexHull(V)
+        except (QhullError, ValueError):
+            link = model.frames[go.parentFrame].name
+            raise HandError(urdf, f"link {link}", f"mesh {go.meshPath!r} is flat or has fewer than 4 "
+                            "vertices: it has no convex hull (cxopt models a link mesh as its hull)") from None
+        pts, tris = coal.StdVec_Vec3s(), coal.StdVec_Triangle()
+        for v in V[hull.vertices]:
+            pts.append(v.copy())
+        index = {int(v): k for k, v in enumerate(hull.vertices)}
+        for a, b, c in hull.simplices:
+            tris.append(coal.Triangle(index[int(a)], index[int(b)], index[int(c)]))
+        go.geometry = coal.Convex(pts, tris)
 
 
 @lru_cache(maxsize=32)
@@ -141,7 +156,7 @@ class HandModel:
                     geometry_types=[pin.GeometryType.COLLISION])
         except (RuntimeError, ValueError) as exc:
             raise _load_error(self.urdf_path, str(exc), package_dirs) from None
-        _meshes_as_hulls(self.collision_model)
+        _meshes_as_hulls(self.model, self.collision_model, self.urdf_path)
         self.root = spec.root or self._tree.root
         if self.root != self._tree.root:
             raise HandError(spec.source, "root", f"{self.root!r} is not the URDF's root link {self._tree.root!r}")

@@ -14,6 +14,7 @@ import os
 import re
 import sys
 import tempfile
+import threading
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -205,37 +206,55 @@ def mesh_link(robot: ET.Element, filename: str) -> str | None:
 _URDFDOM_LINE = re.compile(r"^Error:\s+(.*)$")
 
 
+_FD2_LOCK = threading.Lock()
+
+
 @contextlib.contextmanager
 def urdfdom_quiet(urdf: Path):
     """Capture the C-level stderr (file descriptor 2) while Pinocchio reads ``urdf``.
 
     urdfdom's ``Error:`` lines become one :class:`HandError` naming the file (also when the
     load succeeded: then urdfdom dropped an element); any other captured text is written back
-    to stderr unchanged. Without a usable file descriptor 2 (e.g. under some embedders) this
-    does nothing."""
-    try:
-        saved = os.dup(2)
-    except OSError:
+    to stderr unchanged. fd 2 is the process's, so only the main thread captures, one load at a
+    time (a lock); in another thread, or without a usable fd 2 (some embedders), the load runs
+    uncaptured (the XML check has already named what urdfdom would reject)."""
+    if threading.current_thread() is not threading.main_thread() or not _FD2_LOCK.acquire(blocking=False):
         yield
         return
-    with tempfile.TemporaryFile() as capture:
-        sys.stderr.flush()
-        os.dup2(capture.fileno(), 2)
-        failure: BaseException | None = None
+    try:
         try:
+            saved = os.dup(2)
+        except OSError:
             yield
-        except BaseException as exc:         # re-raised below, after fd 2 is back
-            failure = exc
-        finally:
-            sys.stderr.flush()
-            os.dup2(saved, 2)
+            return
+        try:
+            capture = tempfile.TemporaryFile()
+        except OSError:
             os.close(saved)
-        capture.seek(0)
-        text = capture.read().decode(errors="replace")
+            yield
+            return
+        with capture:
+            if sys.stderr is not None:
+                sys.stderr.flush()
+            os.dup2(capture.fileno(), 2)
+            failure: BaseException | None = None
+            try:
+                yield
+            except BaseException as exc:         # re-raised below, after fd 2 is back
+                failure = exc
+            finally:
+                if sys.stderr is not None:
+                    sys.stderr.flush()
+                os.dup2(saved, 2)
+                os.close(saved)
+            capture.seek(0)
+            text = capture.read().decode(errors="replace")
+    finally:
+        _FD2_LOCK.release()
     errors = [m.group(1).strip() for line in text.splitlines() if (m := _URDFDOM_LINE.match(line))]
     rest = [line for line in text.splitlines()
             if not _URDFDOM_LINE.match(line) and not line.strip().startswith("at line ")]
-    if rest:
+    if rest and sys.stderr is not None:
         sys.stderr.write("\n".join(rest) + "\n")
     if errors:
         raise HandError(urdf, "", f"urdfdom rejects it: {'; '.join(dict.fromkeys(errors))}") from None

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 from scipy.stats import kendalltau, spearmanr
 
-from ..configuration import Configuration
+from ..configuration import Configuration, payload_center, placement
 from ..instance import load_instance
 from ..paths import results_dir
 from ..quality.q1 import q1
@@ -135,7 +135,8 @@ def study(instance_name: str, grasps: int, seed: int, *, jit: bool | None = None
         pts = np.array([c.point for c in sur.contacts])
         nrm = -np.array([c.normal for c in sur.contacts])
         L = inst.torque_length(inst.payloads[0])
-        q_smooth = q1(pts, nrm, inst.friction, res.poses[0][0], n_edges=inst.friction_edges, torque_scale=L,
+        center = payload_center(inst.payloads[0].shape, placement(*res.poses[0]))
+        q_smooth = q1(pts, nrm, inst.friction, center, n_edges=inst.friction_edges, torque_scale=L,
                       forces_only=d == 3) if len(pts) else 0.0
         rows.append({"sigma": sigma, "q1": float(ver.quality), "q1_smooth": float(q_smooth),
                      "contacts": len(exact), "sur_ok": bool(sur.success)})

@@ -4,9 +4,11 @@ Q is Ferrari–Canny Q1 (:func:`cxopt.quality.q1`) of the configuration's contac
 (:mod:`cxopt.sets.contacts`: one point contact per (link, payload) with signed distance ≤ the
 contact tolerance, penetrating ones included, as on the paper's grid) with the instance's
 friction, cone edges and measure (``"q1"``: 6-D wrenches, torques divided by the torque scale L =
-the instance's ``torque_scale`` or else the payload's bounding radius [m]; ``"q1_forces"``: the
-paper's forces-only variant). Forces point into the payload (minus the outward normal); torques
-are about the payload's origin. With several payloads Q is the smallest of their qualities.
+the instance's ``torque_scale`` or else the payload's radius about its centre of mass [m];
+``"q1_forces"``: the paper's forces-only variant). Forces point into the payload (minus the
+outward normal); torques are about the payload's centre of mass
+(:meth:`~cxopt.configuration.Configuration.payload_center`). With several payloads Q is the
+smallest of their qualities.
 """
 
 from __future__ import annotations

@@ -50,8 +50,8 @@ class HoldResult:
     ``penetration``: deepest initial hand–payload penetration [m] (0 if none).
     ``settle_displacement`` [m] / ``settle_rotation_deg``: drift after squeeze and settle.
     ``squeeze_contacts``: number of contacts the squeeze used; ``squeeze``: how it pressed them
-    (``"balanced"``, ``"normals"``, ``"balanced+normals"``, ``"none"``:
-    :func:`cxopt.sim.squeeze.squeeze_targets`);
+    (``"balanced"``, ``"normals"``, ``"balanced+normals"``, ``"none"`` without contacts:
+    :func:`cxopt.sim.squeeze.squeeze_targets`; ``""`` when rejected before the squeeze);
     ``wall_time``: seconds taken.
     ``mesh_hull_excess`` / ``mesh_hull_deviation`` [m]: a mesh payload's convex pieces, their hull
     volume over the mesh's less one and how far they reach outside its surface (largest of the
@@ -141,10 +141,12 @@ def squeeze_delta(mujoco, sm: SimModel, data, contacts, grasp: Grasp, params: Ho
     use the file's ``friction`` and ``quality.friction_edges`` (8 when absent)."""
     jacp = np.zeros((3, sm.model.nv))
     edges = grasp.quality.get("friction_edges", 8)
-    if isinstance(edges, bool) or not isinstance(edges, int) or edges < 3:
-        raise ResultFileError(source, "quality.friction_edges", f"must be a whole number >= 3, got {edges!r}")
-    if not (math.isfinite(grasp.friction) and grasp.friction >= 0):
-        raise ResultFileError(source, "friction", f"must be a finite number >= 0, got {grasp.friction!r}")
+    if params.squeeze == "balanced":     # what the internal forces read (the normals squeeze reads neither)
+        if isinstance(edges, bool) or not isinstance(edges, int) or edges < 3:
+            raise ResultFileError(source, "quality.friction_edges", f"must be a whole number >= 3, got {edges!r}")
+        if not (math.isfinite(grasp.friction) and grasp.friction >= 0):
+            raise ResultFileError(source, "friction", f"must be a finite number >= 0, got {grasp.friction!r}")
+    # the torque reference of the internal forces: any point (they have no net force), the origin here
     groups = [{"jacobians": [], "normals": [], "points": [], "center": np.asarray(o["position"], float),
                "mu": float(grasp.friction), "n_edges": edges} for o in grasp.objects]
     for body, point, normal, k in contacts:
