@@ -90,25 +90,20 @@ def _meshes_as_hulls(model, collision_model, urdf: Path) -> None:
     penetrations; to the hull it is a signed distance (MuJoCo, too, collides a mesh as its hull).
     A flat mesh (no volume, so no hull) is a :class:`HandError` naming its link."""
     import coal
-    from scipy.spatial import ConvexHull, QhullError
+
+    from ..errors import GeometryError
+    from ..geometry.polytope import ConvexPolytope
 
     for go in collision_model.geometryObjects:
         if not isinstance(go.geometry, coal.BVHModelBase):
             continue
-        V = np.asarray(go.geometry.vertices(), dtype=float)
+        link = model.frames[go.parentFrame].name
         try:
-            hull = ConvexHull(V)
-        except (QhullError, ValueError):
-            link = model.frames[go.parentFrame].name
+            hull = ConvexPolytope(np.asarray(go.geometry.vertices(), dtype=float), source=str(urdf))
+        except GeometryError:
             raise HandError(urdf, f"link {link}", f"mesh {go.meshPath!r} is flat or has fewer than 4 "
                             "vertices: it has no convex hull (cxopt models a link mesh as its hull)") from None
-        pts, tris = coal.StdVec_Vec3s(), coal.StdVec_Triangle()
-        for v in V[hull.vertices]:
-            pts.append(v.copy())
-        index = {int(v): k for k, v in enumerate(hull.vertices)}
-        for a, b, c in hull.simplices:
-            tris.append(coal.Triangle(index[int(a)], index[int(b)], index[int(c)]))
-        go.geometry = coal.Convex(pts, tris)
+        go.geometry = hull.coal_geometry()
 
 
 @lru_cache(maxsize=32)
