@@ -48,7 +48,8 @@ class Grasp:
     the shape fields (a plane: ``normal`` and ``offset`` [m] in its own frame, solid where
     normal·p ≤ offset), ``frame`` (what it is fixed to) and ``position``/``quaternion`` in the hand
     root frame. ``frame``: the name of that root link of the URDF (every pose and point of the
-    file is in its frame).
+    file is in its frame). ``squeeze``: the joint targets the hold test presses the grasp with
+    (:func:`cxopt.sim.squeeze_pose.squeeze_record`; ``{}`` in files written before 2026-12-23).
     """
 
     instance: str
@@ -64,6 +65,7 @@ class Grasp:
     loads: dict[str, Any] = field(default_factory=dict)
     obstacles: list[dict[str, Any]] = field(default_factory=list)
     frame: str = ""
+    squeeze: dict[str, Any] = field(default_factory=dict)
 
     @property
     def verified(self) -> bool:
@@ -172,6 +174,7 @@ def _parse(d: Any, source: Path, where: str) -> Grasp:
                  verification=_need(d, "verification", dict, source, where),
                  solver=_need(d, "solver", dict, source, where),
                  loads=d.get("loads", {}) if isinstance(d.get("loads", {}), dict) else {},
+                 squeeze=d.get("squeeze", {}) if isinstance(d.get("squeeze", {}), dict) else {},
                  obstacles=obstacles, frame=_need(d, "frame", str, source, where) if "frame" in d else "")
 
 
@@ -310,7 +313,11 @@ def make_grasp(cfg, contacts: list[Contact], quality: dict, verification: dict, 
     verification = {**verification, "tolerances": {
         "penetration": th.penetration_tolerance, "contact": th.contact_tolerance, "self_margin": th.self_margin,
         "singularity_min": th.singularity_min, "q_min": th.q_min}}
-    return Grasp(instance=inst.name, hand=inst.hand.name, hand_urdf=str(inst.hand.urdf_path),
-                 joints=cfg.joints_by_name, objects=objects, friction=float(inst.friction), contacts=list(contacts),
-                 quality=quality, verification=verification, solver=dict(solver), obstacles=obstacles,
-                 frame=inst.hand.root)
+    grasp = Grasp(instance=inst.name, hand=inst.hand.name, hand_urdf=str(inst.hand.urdf_path),
+                  joints=cfg.joints_by_name, objects=objects, friction=float(inst.friction), contacts=list(contacts),
+                  quality=quality, verification=verification, solver=dict(solver), obstacles=obstacles,
+                  frame=inst.hand.root)
+    from .sim.squeeze_pose import squeeze_record   # the physics protocol's squeeze (no MuJoCo needed)
+
+    grasp.squeeze = squeeze_record(inst.hand, grasp)
+    return grasp

@@ -16,7 +16,7 @@ from cxopt.instance import load_instance
 def _grasp(name="allegro_mesh"):
     inst = load_instance(name)
     cfg = Configuration.nominal(inst)
-    c = Contact(link="link_3.0_tip", object=inst.payloads[0].name, point=[0.01, 0.02, 0.03],
+    c = Contact(link=inst.hand.fingers[0].tip, object=inst.payloads[0].name, point=[0.01, 0.02, 0.03],
                 normal=[0.0, 0.0, 1.0], signed_distance=-1e-4)
     return make_grasp(cfg, [c], {"measure": "q1", "value": 0.1}, {"passed": True, "reasons": []},
                       {"method": "test"})

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -25,6 +26,7 @@ from cxopt.sim.convex import convex_pieces, mesh_volume  # noqa: E402
 from cxopt.sim.fixture import ball_grasp  # noqa: E402
 from cxopt.sim.mjcf import build_model  # noqa: E402
 
+REPO = Path(__file__).resolve().parents[1]
 TIPS = ["link_3.0_tip", "link_7.0_tip", "link_11.0_tip", "link_15.0_tip"]
 FAST = HoldParams(squeeze_time=0.05, settle_time=0.05, force_time=0.1)   # only for "builds and runs"
 
@@ -118,6 +120,39 @@ def test_squeeze_presses_contacts_inward(good):
     assert min(push["normals"]) > 1e-4                          # each contact point moves into the payload
     assert np.mean(push["balanced"]) == pytest.approx(0.003)
     assert hold_test(good).squeeze == "balanced"
+
+
+@pytest.mark.parametrize("name", ["solver_allegro_two_spheres.jsonl", "solver_paper_utah_mit_sphere.jsonl",
+                                  "solver_allegro_box.jsonl"])
+def test_the_grasp_files_squeeze_pose_is_the_hold_tests(name):
+    """The ``squeeze`` record (Pinocchio) is the hold test's target (MuJoCo's Jacobians, its
+    clip), its internal forces balance each payload, and the committed files carry it current."""
+    import mujoco
+
+    from cxopt.grasp import read_grasps
+    from cxopt.sim.hold import _contacts, squeeze_delta
+    from cxopt.sim.squeeze_pose import squeeze_record
+
+    for g in read_grasps(REPO / "results" / "physics" / name):
+        sm = build_model(g)
+        d = mujoco.MjData(sm.model)
+        d.qpos[:] = sm.initial_qpos()
+        mujoco.mj_forward(sm.model, d)
+        dq, how = squeeze_delta(mujoco, sm, d, _contacts(mujoco, sm, d, g, HoldParams(), None), g, HoldParams())
+        lo, hi = sm.model.actuator_ctrlrange.T
+        rec = squeeze_record(load_hand(g.hand), g)
+        assert rec["kind"] == how == "balanced"
+        np.testing.assert_allclose([rec["joints"][j] for j in sm.joints], np.clip(sm.q0 + dq, lo, hi), atol=1e-12)
+        assert g.squeeze["kind"] == rec["kind"]
+        np.testing.assert_allclose([g.squeeze["joints"][j] for j in sm.joints],
+                                   [rec["joints"][j] for j in sm.joints], atol=1e-9)
+        for obj in g.objects:
+            mine = [(c, f) for c, f in zip(g.contacts, rec["internal_forces"]) if c.object == obj["name"]]
+            f = np.array([f for _, f in mine])
+            r = np.array([c.point for c, _ in mine]) - obj["position"]
+            np.testing.assert_allclose(f.sum(0), 0, atol=1e-6)
+            np.testing.assert_allclose(np.cross(r, f).sum(0), 0, atol=1e-7)
+            assert min(-f[k] @ c.normal for k, (c, _) in enumerate(mine)) > rec["f_min"] - 1e-6
 
 
 def test_model_matches_grasp(good, allegro):

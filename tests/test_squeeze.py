@@ -73,15 +73,17 @@ def test_squeeze_targets_fall_back_to_normals_per_payload():
             "center": np.zeros(3), "mu": 0.5, "n_edges": 8}
     one_side = {"jacobians": _jacobians(2, 16, rng), "normals": [nrm[0], nrm[0]], "points": [pts[0], pts[0]],
                 "center": np.zeros(3), "mu": 0.5, "n_edges": 8}
-    dq, how = squeeze_targets("balanced", [held], 0.003, 16)
-    assert how == "balanced" and dq.shape == (16,)
-    assert squeeze_targets("balanced", [one_side], 0.003, 16)[1] == "normals"
-    assert squeeze_targets("balanced", [held, one_side], 0.003, 16)[1] == "balanced+normals"
-    dq, how = squeeze_targets("normals", [held], 0.003, 16)
-    assert how == "normals"
-    np.testing.assert_allclose(dq, normals_delta(held["jacobians"], held["normals"], 0.003))
+    sq = squeeze_targets("balanced", [held], 0.003, 16)
+    assert sq.kind == "balanced" and sq.delta.shape == (16,)
+    assert sq.forces[0].shape == (4, 3)
+    assert squeeze_targets("balanced", [one_side], 0.003, 16).kind == "normals"
+    mixed = squeeze_targets("balanced", [held, one_side], 0.003, 16)
+    assert mixed.kind == "balanced+normals" and mixed.forces[1] is None
+    sq = squeeze_targets("normals", [held], 0.003, 16)
+    assert sq.kind == "normals" and sq.forces == [None]
+    np.testing.assert_allclose(sq.delta, normals_delta(held["jacobians"], held["normals"], 0.003))
     empty = {**held, "jacobians": [], "normals": [], "points": []}
-    dq, how = squeeze_targets("balanced", [empty], 0.003, 16)
-    assert how == "none" and np.all(dq == 0) and dq.shape == (16,)
+    sq = squeeze_targets("balanced", [empty], 0.003, 16)
+    assert sq.kind == "none" and np.all(sq.delta == 0) and sq.delta.shape == (16,)
     with pytest.raises(ValueError, match="squeeze"):
         squeeze_targets("sideways", [held], 0.003, 16)

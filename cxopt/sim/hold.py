@@ -154,7 +154,8 @@ def squeeze_delta(mujoco, sm: SimModel, data, contacts, grasp: Grasp, params: Ho
         groups[k]["jacobians"].append(jacp[:, sm.dofadr].copy())
         groups[k]["normals"].append(normal)
         groups[k]["points"].append(point)
-    return squeeze_targets(params.squeeze, groups, params.squeeze_depth, len(sm.joints))
+    sq = squeeze_targets(params.squeeze, groups, params.squeeze_depth, len(sm.joints))
+    return sq.delta, sq.kind
 
 
 class Settled:

@@ -22,6 +22,8 @@ presses instead of moving):
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..quality.loads import solve_loads
@@ -68,10 +70,21 @@ def balanced_delta(jacobians: list[np.ndarray], normals: list[np.ndarray], force
     return tau * (depth / push) if push > 1e-12 else None
 
 
-def squeeze_targets(kind: str, groups: list[dict], depth: float, n_joints: int) -> tuple[np.ndarray, str]:
-    """Δq [rad] shape=(n_joints,) of the squeeze and the kind used (``"balanced"``,
-    ``"normals"``, ``"balanced+normals"`` when some payloads fell back, ``"none"`` without
-    contacts).
+@dataclass
+class Squeeze:
+    """A squeeze: ``delta`` Δq [rad] shape=(n_joints,) (the grasp's, the sum of its payloads'),
+    ``kind`` used (``"balanced"``, ``"normals"``, ``"balanced+normals"`` when some payloads fell
+    back, ``"none"`` without contacts) and ``forces``: per payload of the ``groups`` given, its
+    internal forces shape=(N, 3) [N] (normal force ≥ :data:`INTERNAL_F_MIN`, outward-normal
+    convention of the contacts' order), or None where it was squeezed along the normals."""
+
+    delta: np.ndarray
+    kind: str
+    forces: list[np.ndarray | None]
+
+
+def squeeze_targets(kind: str, groups: list[dict], depth: float, n_joints: int) -> Squeeze:
+    """The squeeze of ``kind`` (module doc) pressing ``depth`` [m] on average.
 
     ``groups``: one dict per payload with its contacts' ``jacobians`` (each shape=(3, n)),
     outward ``normals``, ``points`` [m], and the payload's ``center`` [m], ``mu`` and
@@ -79,17 +92,19 @@ def squeeze_targets(kind: str, groups: list[dict], depth: float, n_joints: int) 
     """
     if kind not in SQUEEZE_KINDS:
         raise ValueError(f"squeeze must be one of {SQUEEZE_KINDS}, got {kind!r}")
-    groups = [g for g in groups if g["jacobians"]]
-    if not groups:
-        return np.zeros(n_joints), "none"
+    forces: list[np.ndarray | None] = [None] * len(groups)
+    live = [i for i, g in enumerate(groups) if g["jacobians"]]
+    if not live:
+        return Squeeze(np.zeros(n_joints), "none", forces)
     if kind == "normals":      # every contact at once, as the hold test did before the balanced kind
-        return normals_delta([J for g in groups for J in g["jacobians"]],
-                             [n for g in groups for n in g["normals"]], depth), "normals"
+        return Squeeze(normals_delta([J for i in live for J in groups[i]["jacobians"]],
+                                     [n for i in live for n in groups[i]["normals"]], depth), "normals", forces)
     total, used = 0.0, set()
-    for g in groups:
+    for i in live:
+        g = groups[i]
         f = internal_forces(g["points"], g["normals"], g["mu"], g["center"], g["n_edges"])
         dq = None if f is None else balanced_delta(g["jacobians"], g["normals"], f, depth)
-        how = "normals" if dq is None else "balanced"
+        forces[i] = None if dq is None else f
         total = total + (normals_delta(g["jacobians"], g["normals"], depth) if dq is None else dq)
-        used.add(how)
-    return total, "+".join(k for k in SQUEEZE_KINDS if k in used)
+        used.add("normals" if dq is None else "balanced")
+    return Squeeze(total, "+".join(k for k in SQUEEZE_KINDS if k in used), forces)

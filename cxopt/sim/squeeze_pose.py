@@ -1,0 +1,67 @@
+"""The squeeze pose of a grasp: the joint targets the physics hold test presses it with.
+
+A grasp at exact contact held by position servos at its own joint values exerts no grip force:
+every replay of it in physics (DexGraspBench / BODex's protocol: pregrasp, grasp, squeeze pose)
+needs a squeeze. This is the hold test's (:mod:`cxopt.sim.squeeze`, the defaults of
+:class:`~cxopt.sim.params.HoldParams`), computed here with Pinocchio from the grasp file's own
+fields (joints, contacts, objects, friction, ``quality.friction_edges``), so it needs no MuJoCo
+and gives the same targets as ``cxopt validate`` does (``tests/test_squeeze.py``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import HandError
+from .params import HoldParams
+from .squeeze import INTERNAL_F_MIN, squeeze_targets
+
+
+def point_jacobian(model, data, link: str, point) -> np.ndarray:
+    """Translational Jacobian shape=(3, nv) of ``point`` [m] (hand root frame), fixed to
+    ``link``, after ``pin.computeJointJacobians`` and ``pin.updateFramePlacements``."""
+    fid = model.getFrameId(link, pin.BODY)
+    J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+    r = np.asarray(point, float) - data.oMf[fid].translation
+    return J[:3] - pin.skew(r) @ J[3:]
+
+
+def squeeze_record(hand, grasp, params: HoldParams = HoldParams()) -> dict:
+    """The grasp file's ``squeeze`` record (README, "Grasp files") for ``grasp`` on ``hand``
+    (a :class:`~cxopt.hand.model.HandModel`):
+
+    ``kind`` (balanced / normals / balanced+normals / none), ``depth`` [m] (the contacts' mean
+    inward travel), ``joints``: the squeeze pose, every movable joint by name [rad], the grasp's
+    joints plus Δq clipped to the joint limits; ``internal_forces``: per contact of the file's
+    ``contacts`` (in their order) its internal force [N] in the hand root frame at the scale
+    ``f_min`` (normal force ≥ 1 N; the servo sets the real scale), null where its payload was
+    squeezed along the normals.
+    """
+    model = hand.model
+    data = model.createData()
+    q = np.array([grasp.joints[j] for j in hand.joint_names], float)
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    names = [o["name"] for o in grasp.objects]
+    groups = [{"jacobians": [], "normals": [], "points": [], "index": [],
+               "center": np.asarray(o["position"], float), "mu": float(grasp.friction),
+               "n_edges": grasp.quality.get("friction_edges", 8)} for o in grasp.objects]
+    for i, c in enumerate(grasp.contacts):
+        if not model.existFrame(c.link, pin.BODY):
+            raise HandError(hand.urdf_path, f"link {c.link}", "a contact's link is not a link of this URDF")
+        g = groups[names.index(c.object)]
+        n = np.asarray(c.normal, float)
+        g["jacobians"].append(point_jacobian(model, data, c.link, c.point))
+        g["normals"].append(n / (np.linalg.norm(n) or 1.0))
+        g["points"].append(np.asarray(c.point, float))
+        g["index"].append(i)
+    sq = squeeze_targets(params.squeeze, groups, params.squeeze_depth, model.nv)
+    target = np.clip(q + sq.delta, hand.lower, hand.upper)
+    forces: list = [None] * len(grasp.contacts)
+    for g, f in zip(groups, sq.forces):
+        for k, i in enumerate(g["index"]):
+            forces[i] = None if f is None else f[k].tolist()
+    return {"kind": sq.kind, "depth": params.squeeze_depth,
+            "joints": dict(zip(hand.joint_names, target.tolist())),
+            "internal_forces": forces, "f_min": INTERNAL_F_MIN}
