@@ -28,7 +28,7 @@ def point_jacobian(model, data, link: str, point) -> np.ndarray:
 
 
 def squeeze_record(hand, grasp, params: HoldParams = HoldParams()) -> dict:
-    """The grasp file's ``squeeze`` record (README, "Grasp files") for ``grasp`` on ``hand``
+    """The grasp file's ``squeeze`` record (README, "Grasp file format") for ``grasp`` on ``hand``
     (a :class:`~cxopt.hand.model.HandModel`):
 
     ``kind`` (balanced / normals / balanced+normals / none), ``depth`` [m] (the contacts' mean
