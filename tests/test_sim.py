@@ -351,6 +351,25 @@ def run_cli(monkeypatch, capsys):
     return run
 
 
+def test_the_files_squeeze_pose_drives_the_test_when_asked(good, tmp_path, run_cli):
+    """``squeeze=file`` presses with the file's ``squeeze.joints``: on cxopt's files the same test as
+    the balanced squeeze; a file without the record, or missing a joint, is the file's error."""
+    from cxopt.grasp import read_grasps
+
+    g = read_grasps(REPO / "results" / "physics" / "solver_paper_utah_mit_sphere.jsonl")[0]
+    mine, theirs = hold_test(g, HoldParams(squeeze="file")), hold_test(g)
+    assert (mine.squeeze, theirs.squeeze) == ("file", "balanced")
+    assert mine.status == theirs.status
+    assert mine.settle_displacement == pytest.approx(theirs.settle_displacement, abs=1e-6)
+    path = write_grasps(tmp_path / "g.jsonl", [good])                    # built by hand: no squeeze record
+    code, _, err = run_cli("validate", path, "--set", "squeeze=file")
+    assert code == 2 and "squeeze.joints" in err and len(err.strip().splitlines()) == 1
+    bad = copy.deepcopy(g)
+    del bad.squeeze["joints"]["index_roll"]
+    code, _, err = run_cli("validate", write_grasps(tmp_path / "b.jsonl", [bad]), "--set", "squeeze=file")
+    assert code == 2 and "squeeze.joints.index_roll" in err and "missing" in err
+
+
 def test_validate_cli(good, tmp_path, run_cli):
     path = write_grasps(tmp_path / "g.jsonl", [good])
     code, out, _ = run_cli("validate", path, "--json", "--out", tmp_path / "v.json", "--figure", tmp_path / "s.png")

@@ -12,7 +12,7 @@ from .hold import hold_test
 from .params import HoldParams
 from .squeeze import SQUEEZE_KINDS
 
-STRING_CHOICES = {"squeeze": SQUEEZE_KINDS}   # the HoldParams fields that take a name
+STRING_CHOICES = {"squeeze": (*SQUEEZE_KINDS, "file")}   # the HoldParams fields that take a name
 
 
 def finite_or_none(x):

@@ -5,7 +5,8 @@
 2. Reject the grasp if a hand geom penetrates a payload deeper than ``max_penetration``.
 3. Squeeze: ramp the targets to q + Δq, then settle. Δq presses the grasp's contacts
    ``squeeze_depth`` into the payload on average, along the grasp's internal forces (balanced:
-   no net wrench on the payload) or along the contact normals (:mod:`cxopt.sim.squeeze`).
+   no net wrench on the payload) or along the contact normals (:mod:`cxopt.sim.squeeze`); or
+   the targets are the file's own squeeze pose (``squeeze="file"``).
 4. From that settled state, for each of ±x, ±y, ±z: apply force_factor·m newtons to each payload
    for force_time seconds; the direction passes if every payload ends less than
    ``max_displacement`` from and turned less than ``max_rotation_deg`` from its pose in the
@@ -51,7 +52,8 @@ class HoldResult:
     ``settle_displacement`` [m] / ``settle_rotation_deg``: drift after squeeze and settle.
     ``squeeze_contacts``: number of contacts the squeeze used; ``squeeze``: how it pressed them
     (``"balanced"``, ``"normals"``, ``"balanced+normals"``, ``"none"`` without contacts:
-    :func:`cxopt.sim.squeeze.squeeze_targets`; ``""`` when rejected before the squeeze);
+    :func:`cxopt.sim.squeeze.squeeze_targets`; ``"file"``: the file's squeeze pose; ``""`` when
+    rejected before the squeeze);
     ``wall_time``: seconds taken.
     ``mesh_hull_excess`` / ``mesh_hull_deviation`` [m]: a mesh payload's convex pieces, their hull
     volume over the mesh's less one and how far they reach outside its surface (largest of the
@@ -158,6 +160,21 @@ def squeeze_delta(mujoco, sm: SimModel, data, contacts, grasp: Grasp, params: Ho
     return sq.delta, sq.kind
 
 
+def file_squeeze(grasp: Grasp, joints: list[str], source=None) -> np.ndarray:
+    """The grasp file's squeeze pose [rad] in the order of ``joints`` (``squeeze.joints``, every
+    one of them a finite number); ResultFileError naming the key otherwise."""
+    pose = grasp.squeeze.get("joints")
+    if not isinstance(pose, dict):
+        raise ResultFileError(source, "squeeze.joints", "no squeeze pose in the file (files before 2026-12-23 "
+                                                        "have none): use --set squeeze=balanced")
+    for j in joints:
+        v = pose.get(j)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ResultFileError(source, f"squeeze.joints.{j}", "missing (every movable URDF joint is needed)"
+                                  if j not in pose else f"must be a finite number [rad], got {v!r}")
+    return np.array([pose[j] for j in joints], dtype=float)
+
+
 class Settled:
     """The model after the squeeze and settle: ``sm``, ``data`` (its state), ``ref`` the qpos of
     the grasp file, ``state`` that state for :func:`push` to restart from."""
@@ -194,8 +211,11 @@ def settle(grasp: Grasp, params: HoldParams = HoldParams(),
         return None, HoldResult(False, "penetration", pen, **hull, wall_time=time.perf_counter() - t0)
 
     contacts = _contacts(mujoco, sm, d, grasp, params, source)
-    dq, how = squeeze_delta(mujoco, sm, d, contacts, grasp, params, source)
-    target = clip(sm.q0 + dq)
+    if params.squeeze == "file":
+        target, how = clip(file_squeeze(grasp, sm.joints, source)), "file"
+    else:
+        dq, how = squeeze_delta(mujoco, sm, d, contacts, grasp, params, source)
+        target = clip(sm.q0 + dq)
     n_ramp = max(1, round(params.squeeze_time / params.timestep))
     for k in range(1, n_ramp + 1):
         d.ctrl[:] = clip(sm.q0 + (target - sm.q0) * (k / n_ramp))

@@ -46,8 +46,10 @@ class HoldParams:
     Protocol
         max_penetration: reject a grasp whose initial hand–payload penetration exceeds this [m].
         squeeze: how the squeeze presses the contacts (:mod:`cxopt.sim.squeeze`): ``"balanced"``
-            along the grasp's internal forces (no net wrench on a payload; since 2026-12-23) or
-            ``"normals"`` along the contact normals (the protocol before).
+            along the grasp's internal forces (no net wrench on a payload; since 2026-12-23),
+            ``"normals"`` along the contact normals (the protocol before), or ``"file"``: the
+            grasp file's own squeeze pose (its ``squeeze.joints``, e.g. another planner's; for
+            cxopt's files the balanced squeeze at the default depth), ``squeeze_depth`` unused.
         squeeze_depth: the squeeze's joint targets move the contact points this far [m] into
             the payload, on average over its contacts (along the inward normals).
         contact_margin: when the grasp file lists no contacts, hand geoms within this distance
