@@ -231,3 +231,25 @@ def test_check_a_frozen_payload_inside_the_palm_is_one_line_exit_2(tmp_path, cap
     assert main(["check", str(free)]) == 0
     captured = capsys.readouterr()
     assert captured.out.endswith("ok\n") and captured.err.startswith("cxopt check: warning: ")
+
+
+def test_check_warns_of_a_size_in_millimetres_before_its_other_findings(tmp_path, capsys):
+    """A warning, exit code 0 (a free ball: overlapping the palm is a warning too); with the
+    ball frozen the overlap is an error (exit 2), and the size warning comes first to explain it."""
+    from cxopt.instance import load_instance
+
+    text = load_instance("utah_mit_sphere").path.read_text()
+    assert "radius = 0.03\n" in text
+    big = tmp_path / "big.toml"
+    big.write_text(text.replace("radius = 0.03\n", "radius = 30\n"))
+    assert main(["check", str(big)]) == 0
+    captured = capsys.readouterr()
+    err = captured.err.splitlines()
+    assert captured.out.endswith("ok\n") and len(err) == 2
+    assert err[0].startswith(f"cxopt check: warning: {big}: payloads[0].radius: payload ball reaches 30 m")
+    assert err[0].endswith("sizes are in metres") and "payloads[0].position" in err[1]
+    frozen = tmp_path / "frozen.toml"
+    frozen.write_text(load_instance("paper_utah_mit_sphere").path.read_text().replace("radius = 0.03\n", "radius = 30\n"))
+    assert main(["check", str(frozen)]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 2 and "payloads[0].radius" in err[0] and err[1].startswith("cxopt check: error: ")

@@ -264,3 +264,33 @@ def test_a_hand_spec_edited_in_place_is_read_again(tmp_path):
     assert second is not first
     assert "palm" in first.spec.contact_links and "palm" not in second.spec.contact_links
     assert load_hand(spec) is second
+
+
+def _farthest_point(geometry, M) -> float:
+    """Distance [m] from the root of the farthest point of a coal sphere, box or cylinder placed
+    at ``M`` (exact for spheres and boxes; the cylinder's rim sampled every degree)."""
+    if isinstance(geometry, coal.Sphere):
+        return float(np.linalg.norm(M.translation)) + geometry.radius
+    if isinstance(geometry, coal.Box):
+        corners = np.array(list(itertools.product((-1, 1), repeat=3))) * geometry.halfSide
+    else:
+        t = np.radians(np.arange(360))
+        rim = np.c_[geometry.radius * np.cos(t), geometry.radius * np.sin(t), np.zeros_like(t)]
+        corners = np.r_[rim + [0, 0, geometry.halfLength], rim - [0, 0, geometry.halfLength]]
+    return float(np.linalg.norm(corners @ M.rotation.T + M.translation, axis=1).max())
+
+
+@pytest.mark.parametrize("name", ["utah_mit", "allegro", "parametric_3x3"])
+def test_the_hand_extent_encloses_its_geometry_at_neutral(name):
+    """``HandModel.extent``: a ball about the root that holds every collision shape at the
+    neutral configuration, and little more (coal's sphere about each shape's bounding box: within
+    1.4 % of the farthest shape point on these hands)."""
+    from cxopt.hand.library import load_hand
+
+    hand = load_hand(name)
+    data, gdata = hand.model.createData(), pin.GeometryData(hand.collision_model)
+    pin.updateGeometryPlacements(hand.model, data, hand.collision_model, gdata, hand.neutral())
+    farthest = max(_farthest_point(g.geometry, gdata.oMg[i])
+                   for i, g in enumerate(hand.collision_model.geometryObjects))
+    assert farthest <= hand.extent <= 1.1 * farthest
+    assert 0.1 < hand.extent < 0.3                                   # a hand, in metres

@@ -11,6 +11,7 @@ import pytest
 from cxopt.errors import HandError, InputError, InstanceError
 from cxopt.instance import load_instance, shipped_instances
 from cxopt.pipeline.overlap import fixed_links, overlaps
+from cxopt.pipeline.sizes import implausible_sizes
 
 REQUIRED = ["paper_utah_mit_sphere", "utah_mit_sphere", "utah_mit_box", "allegro_sphere", "allegro_box",
             "allegro_cylinder", "allegro_mesh", "allegro_sphere_table", "allegro_two_spheres"]
@@ -206,3 +207,49 @@ def test_a_mesh_payload_is_placed_by_its_file_origin_not_its_centroid(write_toml
     box_centre = M.act(np.array([0.04, 0.0, 0.0]))
     assert shape.sd(M.actInv(box_centre)[None])[0] == pytest.approx(-0.01, abs=1e-6)
     assert shape.sd(M.actInv(M.translation)[None])[0] == pytest.approx(0.03, abs=1e-6)  # origin outside
+
+
+BALL = 'shape = "sphere"\nradius = 0.03'
+BOX_OBSTACLE = '[[obstacles]]\nname = "wall"\nshape = "box"\nhalf_extents = {h}\nframe = "hand"\nposition = [0, 0, -1]\n'
+
+
+@pytest.mark.parametrize("payload, obstacle, key, says", [
+    ('shape = "sphere"\nradius = 25', "", "payloads[0].radius", "reaches 25 m from its centre"),   # mm as m
+    ('shape = "sphere"\nradius = 0.0005', "", "payloads[0].radius", "only 0.5 mm"),
+    ('shape = "box"\nhalf_extents = [0.0005, 0.0005, 0.0005]', "", "payloads[0].half_extents", "only 0.866 mm"),
+    ('shape = "cylinder"\nradius = 0.02\nhalf_length = 40', "", "payloads[0].half_length", "40 m"),
+    ('shape = "ellipsoid"\nsemi_axes = [30, 20, 10]', "", "payloads[0].semi_axes", "30 m"),
+    (BALL, BOX_OBSTACLE.format(h="[500, 500, 10]"), "obstacles[0].half_extents", "50 × the hand's reach"),
+    (BALL, BOX_OBSTACLE.format(h="[0.0004, 0.0004, 0.0004]"), "obstacles[0].half_extents", "only 0.693 mm"),
+])
+def test_a_size_in_another_unit_is_a_warning_naming_its_key(write_toml, payload, obstacle, key, says):
+    path = write_toml(BASE.replace(BALL, payload) + obstacle)
+    (w,) = implausible_sizes(load_instance(path))
+    assert w.startswith(f"{path}: {key}: ") and says in w and w.endswith("sizes are in metres")
+
+
+def test_plausible_sizes_are_silent(write_toml):
+    """Up to 5 × the Allegro's reach (0.196 m) for a payload, 50 × for an obstacle, down to
+    1 mm; a thin plate and a plane have no implausible size."""
+    plate = 'shape = "box"\nhalf_extents = [0.05, 0.05, 0.0004]'
+    table = '[[obstacles]]\nshape = "plane"\nnormal = [0, 0, 1]\noffset = -0.1\nframe = "hand"\n'
+    for payload, obstacle in [('shape = "sphere"\nradius = 0.0011', ""), ('shape = "sphere"\nradius = 0.95', ""),
+                              (plate, table), (BALL, BOX_OBSTACLE.format(h="[5, 5, 5]"))]:
+        assert implausible_sizes(load_instance(write_toml(BASE.replace(BALL, payload) + obstacle))) == []
+
+
+def test_a_mesh_in_millimetres_names_its_scale_and_is_sized_about_its_centroid(write_toml, tmp_path):
+    import trimesh
+
+    trimesh.creation.box(extents=[20, 20, 20]).export(tmp_path / "mm.obj")              # 20 mm written as 20
+    trimesh.creation.box(extents=[0.02] * 3).apply_translation([3.0, 0, 0]).export(tmp_path / "far.obj")
+    mesh = BASE.replace(BALL, 'shape = "mesh"\nfile = "{f}"')
+    (w,) = implausible_sizes(load_instance(write_toml(mesh.format(f="mm.obj"))))
+    assert "payloads[0].scale" in w and "17.32 m" in w
+    assert implausible_sizes(load_instance(write_toml(mesh.format(f="mm.obj") + "scale = 0.001\n"))) == []
+    assert implausible_sizes(load_instance(write_toml(mesh.format(f="far.obj")))) == []    # 3 m off its origin
+
+
+@pytest.mark.parametrize("name", sorted(shipped_instances()))
+def test_no_shipped_size_is_implausible(name):
+    assert implausible_sizes(load_instance(name)) == []

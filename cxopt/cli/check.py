@@ -7,6 +7,7 @@ import sys
 
 from ..instance import load_instance
 from ..pipeline.overlap import overlaps
+from ..pipeline.sizes import implausible_sizes
 
 
 def register(sub):
@@ -14,7 +15,9 @@ def register(sub):
                        description="Validate an instance (a shipped name or a TOML path) and describe it. A "
                        "payload whose pose is frozen deeper than the penetration tolerance inside the palm "
                        "(a link no free joint moves) is an error; a free one that deep at its nominal "
-                       "position and every corner of its bounds is a warning.")
+                       "position and every corner of its bounds is a warning. So is a payload or obstacle "
+                       "size that looks like a wrong unit (sizes are in metres): below 1 mm, or far larger "
+                       "than the hand.")
     p.add_argument("instance", help="shipped instance name or path to a .toml file")
     return p
 
@@ -49,11 +52,14 @@ def describe(inst) -> str:
 
 def run(args) -> int:
     inst = load_instance(args.instance)
+    say = lambda w: print(f"cxopt check: warning: {w}", file=sys.stderr)  # noqa: E731
+    for w in implausible_sizes(inst):       # first: a wrong unit may be why a payload overlaps the palm
+        say(w)
     errors, warnings = overlaps(inst)
     if errors:
         raise errors[0]
     print(describe(inst))
     for w in warnings:
-        print(f"cxopt check: warning: {w}", file=sys.stderr)
+        say(w)
     print("ok")
     return 0

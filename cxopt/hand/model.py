@@ -251,6 +251,21 @@ class HandModel:
             out.setdefault(self.link_of_geometry(gid), []).append(gid)
         return out
 
+    @cached_property
+    def extent(self) -> float:
+        """The hand's reach [m]: the largest distance from the root link's origin of any point of
+        a collision geometry's bounding sphere (coal's local AABB sphere) at :meth:`neutral`
+        (0 for a hand without collision geometry). ``cxopt check`` compares payload sizes with it."""
+        data = self.model.createData()
+        gdata = pin.GeometryData(self.collision_model)
+        pin.updateGeometryPlacements(self.model, data, self.collision_model, gdata, self.neutral())
+        reach = 0.0
+        for gid, g in enumerate(self.collision_model.geometryObjects):
+            g.geometry.computeLocalAABB()
+            centre = gdata.oMg[gid].act(np.asarray(g.geometry.aabb_center, dtype=float))
+            reach = max(reach, float(np.linalg.norm(centre)) + float(g.geometry.aabb_radius))
+        return reach
+
     def _contact_links(self) -> list[str]:
         if self.spec.contact_links is None:
             return [lk for lk in self.links if lk in self.link_geometries]
