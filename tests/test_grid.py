@@ -253,3 +253,49 @@ def test_grasp_figures_say_when_the_shown_grasp_is_not_verified(tmp_path, monkey
     assert titles == [f"paper_utah_mit_sphere: best grid grasp, Q = {run.quality[run.order[0]]:.4f}"
                       f"\nnot verified: {reason}"]
     assert figures._unverified(grasps[ok].verification) == ""
+
+
+def test_a_long_quality_stage_is_announced_once_and_changes_nothing(monkeypatch):
+    """With the threshold lowered to 0 s every quality stage is "long": one line, early, with the
+    number of candidates it scores and how to make them fewer; the run is the same as without."""
+    import cxopt.grid.forecast as forecast
+
+    inst = load_instance("paper_utah_mit_sphere")
+    plain = run_grid(inst, [6] * 4, sets="all")
+    monkeypatch.setattr(forecast, "NOTICE_SECONDS", 0.0)
+    lines = []
+    told = run_grid(inst, [6] * 4, sets="all", notice=lines.append)
+    n = len(told.survivors)
+    assert n > 10 and len(lines) == 1
+    assert lines[0].startswith(f"scoring Q of {n} candidate combinations will take about ")
+    assert f"the first {max(1, n // 100)}:" in lines[0] and "--resolution" in lines[0] and "--max-combos" in lines[0]
+    assert told.stages == plain.stages
+    np.testing.assert_array_equal(told.survivors, plain.survivors)
+    np.testing.assert_array_equal(told.quality, plain.quality)
+    np.testing.assert_array_equal(told.order, plain.order)
+    # measured after the first FIRST_SECONDS when they end before the first share: here at once
+    monkeypatch.setattr(forecast, "FIRST_SHARE", 1.0)
+    monkeypatch.setattr(forecast, "FIRST_SECONDS", 0.0)
+    lines.clear()
+    run_grid(inst, [6] * 4, sets="all", notice=lines.append)
+    assert len(lines) == 1 and "the first 1:" in lines[0]
+    monkeypatch.setattr(forecast, "NOTICE_SECONDS", float("inf"))   # an estimate below the threshold
+    lines.clear()
+    run_grid(inst, [6] * 4, sets="all", notice=lines.append)
+    assert lines == []
+
+
+def test_cli_grid_warns_of_a_long_quality_stage_even_when_quiet(tmp_path, monkeypatch, capsys):
+    import cxopt.grid.forecast as forecast
+
+    monkeypatch.setattr(forecast, "NOTICE_SECONDS", 0.0)
+    assert main(["grid", "paper_utah_mit_sphere", "--resolution", "6", "--out", str(tmp_path / "g.json"),
+                 "--no-figures", "--quiet"]) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith("cxopt grid: warning: scoring Q of ")
+
+
+def test_forecast_durations_read_naturally():
+    from cxopt.grid.forecast import duration
+
+    assert [duration(s) for s in (42.4, 660, 11_520)] == ["42 s", "11 min", "3.2 h"]

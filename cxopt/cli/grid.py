@@ -138,7 +138,11 @@ def run(args) -> int:
         if not args.quiet:
             print(f"cxopt grid: {msg} ({time.perf_counter() - t0:.1f} s)", file=sys.stderr, flush=True)
 
-    result = run_grid(inst, counts, sets=args.sets, max_cells=max_cells, max_combos=max_combos, progress=progress)
+    def notice(line: str) -> None:          # a warning: said with --quiet too
+        print(f"cxopt grid: warning: {line}", file=sys.stderr, flush=True)
+
+    result = run_grid(inst, counts, sets=args.sets, max_cells=max_cells, max_combos=max_combos, progress=progress,
+                      notice=notice)
     search_time = time.perf_counter() - t0
     grasps = grid_grasps(result, top or None, total_time=search_time)
     with writing(out, "--out"):

@@ -35,6 +35,7 @@ from ..sets.singularity import NearSingularity
 from .axes import GridAxes
 from .combine import Table, boundary_table, coords_of, join
 from .decompose import PartGrid, evaluate_part, joint_q, parts_of, pose_coords, pose_placements
+from .forecast import Forecast
 from .points import GridPoint
 
 SET_MODES = ("all", "paper")
@@ -111,12 +112,14 @@ def _full_grid_cells(axes: GridAxes) -> int:
 
 
 def run_grid(instance, counts: list[int] | None = None, *, sets: str = "all", max_cells: int = 20_000_000,
-             max_combos: int = 5_000_000, axes: GridAxes | None = None, progress=None) -> GridRun:
+             max_combos: int = 5_000_000, axes: GridAxes | None = None, progress=None, notice=None) -> GridRun:
     """Run the grid baseline on ``instance`` with ``counts[k]`` values on CX coordinate k (or on
     the given ``axes``, e.g. with edited axis values).
 
     ``max_cells`` bounds the cells of one decomposed subgrid, ``max_combos`` the candidates
-    (:class:`GridTooLarge` beyond). ``progress(msg)`` is called between stages.
+    (:class:`GridTooLarge` beyond). ``progress(msg)`` is called between stages; ``notice(line)``
+    at most once, early in the quality stage, when it will take longer than
+    :data:`cxopt.grid.forecast.NOTICE_SECONDS` (:class:`~cxopt.grid.forecast.Forecast`).
     """
     from ..cxspace import CXSpace
 
@@ -331,6 +334,7 @@ def run_grid(instance, counts: list[int] | None = None, *, sets: str = "all", ma
     contacts: list[list[LinkDistance]] = []
     say(f"quality of {len(survivors)} survivors")
     step = max(1, len(survivors) // 10)
+    forecast = Forecast(len(survivors), notice)
     for s_i, cand in enumerate(survivors):
         if s_i and s_i % step == 0:
             say(f"quality: {s_i} of {len(survivors)}")
@@ -340,6 +344,7 @@ def run_grid(instance, counts: list[int] | None = None, *, sets: str = "all", ma
         centers = [payload_center(p.shape, M) for p, M in zip(instance.payloads, placements[pid][1])]
         quality[s_i] = qset.of_contacts(found, centers)
         contacts.append(found)
+        forecast.step(s_i + 1)
     times["quality"] = time.perf_counter() - t0
     stages.append(("with Q > 0", int((quality > 0).sum())))
     stages.append(("with Q = 0", int((quality <= 0).sum())))
