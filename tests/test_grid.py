@@ -258,7 +258,7 @@ def test_grasp_figures_say_when_the_shown_grasp_is_not_verified(tmp_path, monkey
 def test_a_long_quality_stage_is_announced_once_and_changes_nothing(monkeypatch):
     """With the threshold lowered to 0 s every quality stage is "long": one line, early, with the
     number of candidates it scores and how to make them fewer; the run is the same as without."""
-    import cxopt.grid.forecast as forecast
+    from cxopt.grid import forecast
 
     inst = load_instance("paper_utah_mit_sphere")
     plain = run_grid(inst, [6] * 4, sets="all")
@@ -286,7 +286,7 @@ def test_a_long_quality_stage_is_announced_once_and_changes_nothing(monkeypatch)
 
 
 def test_cli_grid_warns_of_a_long_quality_stage_even_when_quiet(tmp_path, monkeypatch, capsys):
-    import cxopt.grid.forecast as forecast
+    from cxopt.grid import forecast
 
     monkeypatch.setattr(forecast, "NOTICE_SECONDS", 0.0)
     assert main(["grid", "paper_utah_mit_sphere", "--resolution", "6", "--out", str(tmp_path / "g.json"),

@@ -50,16 +50,18 @@ def describe(inst) -> str:
     return "\n".join(lines)
 
 
+def _warn(lines) -> None:
+    for w in lines:
+        print(f"cxopt check: warning: {w}", file=sys.stderr)
+
+
 def run(args) -> int:
     inst = load_instance(args.instance)
-    say = lambda w: print(f"cxopt check: warning: {w}", file=sys.stderr)  # noqa: E731
-    for w in implausible_sizes(inst):       # first: a wrong unit may be why a payload overlaps the palm
-        say(w)
+    _warn(implausible_sizes(inst))          # first: a wrong unit may be why a payload overlaps the palm
     errors, warnings = overlaps(inst)
     if errors:
         raise errors[0]
     print(describe(inst))
-    for w in warnings:
-        say(w)
+    _warn(warnings)
     print("ok")
     return 0
