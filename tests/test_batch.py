@@ -303,6 +303,50 @@ def test_cli_says_how_many_earlier_lines_it_did_not_reuse(tmp_path, monkeypatch,
     assert "0 already in" in captured.out
 
 
+def test_lines_of_other_starts_seeds_or_instances_are_counted_with_the_field_that_differs(tmp_path):
+    """Which lines a rerun reuses is the key's business alone; ``unmatched`` says which earlier
+    tasks it has none of and why, on every run while they are in the file."""
+    out = tmp_path / "b.jsonl"
+    run = partial(run_batch, out=out, executor="serial", progress=False, fn=fake_task)
+    first = run([INSTANCE], 3)
+    assert (first.ran, first.unmatched) == (3, [])
+    fewer = run([INSTANCE], 2)                                          # K = 2: other tasks, none reused
+    assert (fewer.ran, fewer.skipped, fewer.stale) == (2, 0, 0)
+    assert fewer.unmatched == [{"tasks": 3, "differ": {"starts": [3]}}]
+    again = run([INSTANCE], 2)
+    assert (again.ran, again.skipped) == (0, 2) and again.unmatched == fewer.unmatched
+    other = run(["allegro_sphere"], 2, seed=1)                          # another instance: that alone
+    assert other.unmatched == [{"tasks": 5, "differ": {"instance": [INSTANCE]}}]
+    both = run([INSTANCE, "allegro_sphere"], 2, seed=1)
+    assert (both.ran, both.skipped) == (2, 2)                           # the allegro tasks: reused
+    assert both.unmatched == [{"tasks": 3, "differ": {"starts": [3], "seed": [0]}},
+                              {"tasks": 2, "differ": {"seed": [0]}}]
+    assert run([INSTANCE], 3).unmatched == [{"tasks": 2, "differ": {"starts": [2]}},    # in file order
+                                            {"tasks": 2, "differ": {"instance": ["allegro_sphere"]}},
+                                            {"tasks": 2, "differ": {"starts": [2], "seed": [1]}}]
+    assert [s["attempts"] for s in summarise(read_lines(out))] == [3, 2, 2, 2]          # every line kept
+
+
+def test_cli_says_which_earlier_tasks_no_task_of_this_run_has_and_why(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(cxopt.batch, "run_batch", partial(run_batch, fn=fake_task))
+    out = tmp_path / "b.jsonl"
+
+    def argv(k: str, *more: str) -> list[str]:
+        return ["batch", INSTANCE, "--starts", k, "--executor", "serial", "--out", str(out), "--no-progress", *more]
+
+    assert main(argv("3")) == 0 and capsys.readouterr().err == ""
+    assert main(argv("2")) == 0
+    captured = capsys.readouterr()
+    assert captured.err.splitlines() == [(f"cxopt batch: 3 earlier tasks in {out} match no task of this run (kept "
+                                          "in the file, not reused): other --starts (3) than this run's (2)")]
+    assert "2 tasks: 0 already in" in captured.out
+    assert main(argv("2", "--seed", "1")) == 0
+    assert capsys.readouterr().err.splitlines() == [(
+        f"cxopt batch: 5 earlier tasks in {out} match no task of this run (kept in the file, not reused): "
+        "3 of other --starts (3) than this run's (2) and other --seed (0) than this run's (1); "
+        "2 of other --seed (0) than this run's (1)")]
+
+
 def _ready_then_sleep(ready) -> None:
     ready.set()
     time.sleep(60)

@@ -249,7 +249,8 @@ def test_check_warns_of_a_size_in_millimetres_before_its_other_findings(tmp_path
     assert err[0].startswith(f"cxopt check: warning: {big}: payloads[0].radius: payload ball reaches 30 m")
     assert err[0].endswith("sizes are in metres") and "payloads[0].position" in err[1]
     frozen = tmp_path / "frozen.toml"
-    frozen.write_text(load_instance("paper_utah_mit_sphere").path.read_text().replace("radius = 0.03\n", "radius = 30\n"))
+    paper = load_instance("paper_utah_mit_sphere").path.read_text()
+    frozen.write_text(paper.replace("radius = 0.03\n", "radius = 30\n"))
     assert main(["check", str(frozen)]) == 2
     err = capsys.readouterr().err.splitlines()
     assert len(err) == 2 and "payloads[0].radius" in err[0] and err[1].startswith("cxopt check: error: ")

@@ -210,7 +210,8 @@ def test_a_mesh_payload_is_placed_by_its_file_origin_not_its_centroid(write_toml
 
 
 BALL = 'shape = "sphere"\nradius = 0.03'
-BOX_OBSTACLE = '[[obstacles]]\nname = "wall"\nshape = "box"\nhalf_extents = {h}\nframe = "hand"\nposition = [0, 0, -1]\n'
+BOX_OBSTACLE = ('[[obstacles]]\nname = "wall"\nshape = "box"\nhalf_extents = {h}\nframe = "hand"\n'
+                'position = [0, 0, -1]\n')
 
 
 @pytest.mark.parametrize("payload, obstacle, key, says", [

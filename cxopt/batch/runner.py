@@ -6,7 +6,10 @@
 Tasks already done in ``out`` (same key: the same names and content digest,
 :mod:`cxopt.batch.tasks`) are skipped. Lines of the same tasks by name but of another digest (an
 instance or formulation file edited since, or lines of an older cxopt, without a digest) are not
-reused: those tasks run again, and :attr:`BatchReport.stale` counts them. Each finished task is
+reused: those tasks run again, and :attr:`BatchReport.stale` counts them. Lines of tasks this run
+does not have by name (another ``--starts``, ``--seed``, formulation or instance) stay as they
+are; :attr:`BatchReport.unmatched` counts them by the key fields that differ
+(:mod:`cxopt.batch.unmatched`). Each finished task is
 appended as one whole line, failures included, so a batch stopped at any moment finishes when
 run again. A task whose last line is a failure (error, timeout, crash: its cause may have been
 fixed since) is run again, once per run (``retry_failed=False``: skipped too); its new line
@@ -32,6 +35,7 @@ from .progress import Progress
 from .sink import Sink, latest, line_key
 from .summary import is_verified, summarise
 from .tasks import make_tasks, without_digest
+from .unmatched import unmatched
 from .work import failure_line, install_starts, run_task
 
 
@@ -43,7 +47,10 @@ class BatchReport:
     last line of each task of the batch in ``out``, earlier runs included), and ``prepare_time``
     [s], the part of ``wall_time`` this process spent preparing the workers' warm starts and NLP;
     ``stale``: tasks this run solves again because their record in ``out`` is of another content
-    digest (not reused, not in the summaries; 0 on a later run with nothing to do)."""
+    digest (not reused, not in the summaries; 0 on a later run with nothing to do); ``unmatched``:
+    the earlier tasks in ``out`` that no task of this run has by name, grouped by the key fields
+    that differ (:func:`cxopt.batch.unmatched.unmatched`; not in the summaries either, on every
+    run while they are in the file)."""
 
     out: str
     executor: str
@@ -59,6 +66,7 @@ class BatchReport:
     prepare_time: float = 0.0
     retried: int = 0
     stale: int = 0
+    unmatched: list[dict] = field(default_factory=list)
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -104,6 +112,7 @@ def run_batch(sources: list[str], starts: int, out: str | Path, *, formulation: 
         todo = [t for t in tasks if t.key not in sink.done and (retry_failed or t.key not in sink.failed)]
         retried = sum(t.key in sink.failed for t in todo)
         stale = stale_records(sink.lines, {t.key for t in todo})
+        others = unmatched(sink.lines, tasks)
         bar = Progress(len(tasks), len(tasks) - len(todo), enabled=progress)
         ex = make_executor(executor, workers, time_limit, scheduler, fn)
         t_prep = time.perf_counter()
@@ -128,4 +137,5 @@ def run_batch(sources: list[str], starts: int, out: str | Path, *, formulation: 
     wall = time.perf_counter() - t0
     return BatchReport(str(out), ex.name, getattr(ex, "workers", workers), len(tasks), len(tasks) - len(todo), ran,
                        failed, wall, ran / wall if wall > 0 else 0.0, max(rss) if rss else None, summarise(mine),
-                       prepare_time=t_prep, retried=retried, stale=stale)
+                       prepare_time=t_prep, retried=retried, stale=stale,
+                       unmatched=others)

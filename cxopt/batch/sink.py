@@ -20,7 +20,7 @@ from pathlib import Path
 
 from ..errors import InputError, ResultFileError
 from ..grasp import append_jsonl
-from .tasks import key_of
+from .tasks import key_of, without_digest
 
 
 def read_lines(path: Path, repair: bool = False) -> list[dict]:
@@ -53,6 +53,13 @@ def line_key(line: dict) -> tuple | None:
         return key_of(line["task"])
     except (KeyError, TypeError):
         return None
+
+
+def name_key(line: dict) -> tuple | None:
+    """A batch line's task key without its content digest (None for a line without a task):
+    the same task by name, whatever the content."""
+    k = line_key(line)
+    return None if k is None else without_digest(k)
 
 
 def is_failure(line: dict) -> bool:

@@ -12,8 +12,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from .sink import is_failure, last_index, line_key
-from .tasks import without_digest
+from .sink import is_failure, last_index, name_key
 
 TASK_ERROR = "task error"
 SUPERSEDED = "superseded"
@@ -29,18 +28,13 @@ def skipped_lines(path: str | Path) -> dict[int, str]:
     if path.suffix != ".jsonl":
         return {}
     lines = [json.loads(s) for s in path.read_text().splitlines() if s.strip()]
-    last = last_index(lines, key=_by_name)
+    last = last_index(lines, key=name_key)
     out = {}
     for i, ln in enumerate(lines):
-        key = _by_name(ln)
+        key = name_key(ln)
         if key is not None and last[key] != i:
             out[i] = SUPERSEDED
         elif is_failure(ln):
             out[i] = TASK_ERROR
     return out
 
-
-def _by_name(line: dict) -> tuple | None:
-    """A line's task key without its content digest (None for a line without a task)."""
-    k = line_key(line)
-    return None if k is None else without_digest(k)

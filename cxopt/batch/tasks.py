@@ -7,8 +7,9 @@ skips every key whose last line is done and runs again those whose last line is 
 they hold (:func:`cxopt.batch.digest.content_digest`): a formulation or instance file edited in
 place gives new keys, so its tasks are solved again rather than taken from lines of the old
 content. Lines written before the digest was part of the key have none: their key holds None
-there and matches no task (:func:`key_of`). ``source`` is what loads the instance (a shipped
-name or a ``.toml`` path), not part of the key.
+there and matches no task (:func:`key_of`). Another ``starts`` or ``seed`` is another key too:
+a rerun with them reuses none of the earlier lines (:mod:`cxopt.batch.unmatched` counts those).
+``source`` is what loads the instance (a shipped name or a ``.toml`` path), not part of the key.
 """
 
 from __future__ import annotations

@@ -20,7 +20,9 @@ def register(sub):
                     "each finished attempt (verified or failed, with its reasons) as one line of FILE. "
                     "Run again with the same arguments to finish a stopped batch: done tasks are skipped, "
                     "tasks that failed (error, timeout, crash) are run once more. Tasks are keyed by the "
-                    "instance and formulation content too: after editing either file, its tasks run again.")
+                    "instance and formulation content too: after editing either file, its tasks run again. "
+                    "Lines of other tasks (another --starts, --seed, formulation or instance) are kept and not "
+                    "reused; the run says how many and why.")
     p.add_argument("instances", nargs="+", metavar="INSTANCE", help="shipped instance names or .toml paths")
     p.add_argument("--starts", "-k", required=True, metavar="K", help="warm starts per instance")
     p.add_argument("--formulation", "-f", default="optimal", help="NLP formulation (default: optimal)")
@@ -88,6 +90,33 @@ def stale_note(r) -> str:
             "other instance/formulation content, or written before content digests")
 
 
+FLAGS = {"formulation": "--formulation", "starts": "--starts", "seed": "--seed"}
+
+
+def unmatched_note(r, run: dict) -> str:
+    """One line: how many earlier tasks in the file no task of this run has, and which key
+    fields differ from ``run``'s (the keyword arguments of :func:`cxopt.batch.run_batch`)."""
+    n = sum(g["tasks"] for g in r.unmatched)
+
+    def why(differ: dict) -> str:
+        parts = []
+        for f, values in differ.items():
+            shown = ", ".join(map(str, values))
+            if f == "instance":
+                parts.append(f"other instance{'s' * (len(values) != 1)} ({shown})")
+            else:
+                parts.append(f"other {FLAGS[f]} ({shown}) than this run's ({run[f]})")
+        return " and ".join(parts)
+
+    reasons = [(g["tasks"], why(g["differ"])) for g in r.unmatched if g["differ"]]
+    if len(reasons) == 1 and reasons[0][0] == n:
+        said = f": {reasons[0][1]}"
+    else:
+        said = "".join(f"{'; ' if k else ': '}{m} of {text}" for k, (m, text) in enumerate(reasons))
+    return (f"cxopt batch: {n} earlier task{'s' * (n != 1)} in {r.out} match{'es' * (n == 1)} no task of this run "
+            f"(kept in the file, not reused){said}")
+
+
 def run(args) -> int:
     from ..batch import run_batch
 
@@ -95,6 +124,8 @@ def run(args) -> int:
     report = run_batch(**kwargs)
     if report.stale:
         print(stale_note(report), file=sys.stderr)
+    if report.unmatched:
+        print(unmatched_note(report, kwargs), file=sys.stderr)
     d = report.to_dict()
     if args.summary:
         write_text(args.summary, json.dumps(d, indent=1) + "\n", "--summary")
