@@ -245,7 +245,8 @@ def _shape(t: Table, path: Path, kind: str):
     params = {k: t.data[k] for k in SHAPE_KEYS[kind] if k in t.data}
     if kind == "mesh" and isinstance(params.get("file"), str):
         f = Path(params["file"])
-        params["file"] = str(f if f.is_absolute() else path.parent / f)
+        params["file"] = str(f if f.is_absolute() else (path.parent / f).resolve())   # absolute: make_shape
+        # would resolve a relative one against the instance's folder once more
     try:
         return make_shape(kind, params, str(path))
     except GeometryError as exc:

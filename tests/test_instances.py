@@ -4,6 +4,7 @@ gives an InstanceError naming the file and the key."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -254,3 +255,12 @@ def test_a_mesh_in_millimetres_names_its_scale_and_is_sized_about_its_centroid(w
 @pytest.mark.parametrize("name", sorted(shipped_instances()))
 def test_no_shipped_size_is_implausible(name):
     assert implausible_sizes(load_instance(name)) == []
+
+
+def test_an_instance_by_relative_path_finds_its_relative_mesh(monkeypatch):
+    """``cxopt check instances/allegro_mesh.toml`` from the repository root: the mesh path is
+    relative to the instance's folder once, not twice."""
+    root = Path(__file__).resolve().parents[1]
+    monkeypatch.chdir(root)
+    inst = load_instance("instances/allegro_mesh.toml")
+    assert Path(inst.payloads[0].shape.to_dict()["mesh"]) == root / "instances" / "meshes" / "peanut.obj"
