@@ -254,3 +254,22 @@ def test_check_warns_of_a_size_in_millimetres_before_its_other_findings(tmp_path
     assert main(["check", str(frozen)]) == 2
     err = capsys.readouterr().err.splitlines()
     assert len(err) == 2 and "payloads[0].radius" in err[0] and err[1].startswith("cxopt check: error: ")
+
+
+def test_solve_says_what_check_says_before_solving(tmp_path, capsys):
+    """``cxopt solve`` on an instance ``cxopt check`` rejects: the same one line, exit 2, no
+    solve; a size in millimetres: the same warning first."""
+    from cxopt.instance import load_instance
+
+    paper = load_instance("paper_utah_mit_sphere").path.read_text()
+    bad = tmp_path / "in_palm.toml"
+    bad.write_text(paper.replace("position = [0.05, 0.0, 0.05]", "position = [0.058, 0.0, -0.06]"))
+    assert main(["solve", str(bad), "--starts", "1"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and len(captured.err.strip().splitlines()) == 1
+    assert "payloads[0].position" in captured.err and "inside link palm" in captured.err
+    frozen = tmp_path / "frozen.toml"
+    frozen.write_text(paper.replace("radius = 0.03\n", "radius = 30\n"))
+    assert main(["solve", str(frozen), "--starts", "1"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err[0].startswith(f"cxopt solve: warning: {frozen}: payloads[0].radius") and len(err) == 2

@@ -50,18 +50,26 @@ def describe(inst) -> str:
     return "\n".join(lines)
 
 
-def _warn(lines) -> None:
+def warn(command: str, lines) -> None:
     for w in lines:
-        print(f"cxopt check: warning: {w}", file=sys.stderr)
+        print(f"cxopt {command}: warning: {w}", file=sys.stderr)
+
+
+def screen(inst, command: str) -> list[str]:
+    """Say on stderr which sizes look like a wrong unit, raise the first payload-in-the-palm
+    :class:`~cxopt.errors.InstanceError`, and return the overlap warnings (``cxopt check`` prints
+    them after its description, ``cxopt solve`` at once)."""
+    warn(command, implausible_sizes(inst))   # first: a wrong unit may be why a payload overlaps the palm
+    errors, warnings = overlaps(inst)
+    if errors:
+        raise errors[0]
+    return warnings
 
 
 def run(args) -> int:
     inst = load_instance(args.instance)
-    _warn(implausible_sizes(inst))          # first: a wrong unit may be why a payload overlaps the palm
-    errors, warnings = overlaps(inst)
-    if errors:
-        raise errors[0]
+    warnings = screen(inst, "check")
     print(describe(inst))
-    _warn(warnings)
+    warn("check", warnings)
     print("ok")
     return 0

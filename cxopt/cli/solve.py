@@ -9,6 +9,7 @@ from ..grasp import write_grasps
 from ..instance import load_instance
 from ..pipeline import run as run_pipeline
 from ..pipeline.run import check_starts_seed
+from .check import screen, warn
 from .outputs import check_file, writing
 from .table import format_table
 
@@ -53,6 +54,7 @@ def run(args) -> int:
     check_starts_seed(args.starts, args.seed, ("--starts", "--seed"))
     out = check_file(args.out, "--out", GRASP_SUFFIXES, replaced=True) if args.out else None
     inst = load_instance(args.instance)
+    warn("solve", screen(inst, "solve"))     # what cxopt check says of the instance, before solving
     report = run_pipeline(inst, args.formulation, args.starts, args.seed)
     if out and report.grasps:
         with writing(out, "--out"):
