@@ -143,7 +143,8 @@ def test_the_grasp_files_squeeze_pose_is_the_hold_tests(name):
         rec = squeeze_record(load_hand(g.hand), g)
         assert rec["kind"] == how == "balanced"
         np.testing.assert_allclose([rec["joints"][j] for j in sm.joints], np.clip(sm.q0 + dq, lo, hi), atol=1e-12)
-        assert g.squeeze["kind"] == rec["kind"]
+        assert g.squeeze["kind"] == rec["kind"] and g.squeeze["f_min"] == rec["f_min"]
+        assert g.squeeze["scales"] == pytest.approx(rec["scales"], rel=1e-9)
         np.testing.assert_allclose([g.squeeze["joints"][j] for j in sm.joints],
                                    [rec["joints"][j] for j in sm.joints], atol=1e-9)
         for obj in g.objects:
@@ -378,7 +379,7 @@ def test_validate_cli(good, tmp_path, run_cli):
     assert doc == json.loads((tmp_path / "v.json").read_text())
     assert doc["files"][0]["records"][0]["status"] == "held"
     assert doc["files"][0]["summary"]["instances"]["constructed"]["success_rate"] == 1.0
-    assert doc["params"]["kp"] == HoldParams().kp
+    assert doc["params"]["kp"] == HoldParams().kp and doc["mujoco"] == import_mujoco().__version__
     assert (tmp_path / "s.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 

@@ -75,10 +75,11 @@ def test_squeeze_targets_fall_back_to_normals_per_payload():
                 "center": np.zeros(3), "mu": 0.5, "n_edges": 8}
     sq = squeeze_targets("balanced", [held], 0.003, 16)
     assert sq.kind == "balanced" and sq.delta.shape == (16,)
-    assert sq.forces[0].shape == (4, 3)
+    assert sq.forces[0].shape == (4, 3) and sq.scales[0] > 0
+    np.testing.assert_allclose(sq.delta, sq.scales[0] * sum(J.T @ f for J, f in zip(held["jacobians"], sq.forces[0])))
     assert squeeze_targets("balanced", [one_side], 0.003, 16).kind == "normals"
     mixed = squeeze_targets("balanced", [held, one_side], 0.003, 16)
-    assert mixed.kind == "balanced+normals" and mixed.forces[1] is None
+    assert mixed.kind == "balanced+normals" and mixed.forces[1] is None and mixed.scales[1] is None
     sq = squeeze_targets("normals", [held], 0.003, 16)
     assert sq.kind == "normals" and sq.forces == [None]
     np.testing.assert_allclose(sq.delta, normals_delta(held["jacobians"], held["normals"], 0.003))

@@ -56,6 +56,7 @@ def _skipped_text(skipped: dict[str, int]) -> str:
 
 def run(args) -> int:
     from ..batch.skip import SUPERSEDED, TASK_ERROR, skipped_lines
+    from ..sim._mujoco import import_mujoco
     from ..sim.batch import params_with, summarize, validate_grasps
 
     params = params_with(args.overrides)
@@ -89,7 +90,8 @@ def run(args) -> int:
     for path, grasps, indices, skipped in files:
         records = validate_grasps(grasps, params, Path(path), indices, progress)
         docs.append({"file": str(path), "records": records, "summary": summarize(records), "skipped": skipped})
-    doc = {"schema": "cxopt.validate/1", "params": params.to_dict(), "files": docs}
+    doc = {"schema": "cxopt.validate/1", "params": params.to_dict(), "mujoco": import_mujoco().__version__,
+           "files": docs}
     text = json.dumps(doc, indent=1, allow_nan=False)
     if out:
         write_text(out, text + "\n", "--out")

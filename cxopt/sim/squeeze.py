@@ -58,29 +58,44 @@ def normals_delta(jacobians: list[np.ndarray], normals: list[np.ndarray], depth:
     return J.T @ np.linalg.solve(J @ J.T + 1e-6 * np.eye(len(dx)), dx)
 
 
+def _jtf(jacobians: list[np.ndarray], forces) -> np.ndarray:
+    """Σ_i J_iᵀ f_i [N·m] shape=(n,)."""
+    return sum(J.T @ f for J, f in zip(jacobians, forces))
+
+
+def balanced_scale(jacobians: list[np.ndarray], normals: list[np.ndarray], forces: np.ndarray,
+                   depth: float) -> float | None:
+    """The scale s [rad/(N·m)] of :func:`balanced_delta` (Δq = s·Jᵀf), or None if Jᵀf moves the
+    contacts outward or not at all."""
+    tau = _jtf(jacobians, forces)
+    moved = [(J, n) for J, n in zip(jacobians, normals) if np.any(J)]
+    push = np.mean([-np.asarray(n, float) @ (J @ tau) for J, n in moved]) if moved else 0.0
+    return depth / push if push > 1e-12 else None
+
+
 def balanced_delta(jacobians: list[np.ndarray], normals: list[np.ndarray], forces: np.ndarray,
                    depth: float) -> np.ndarray | None:
     """Δq = s·Jᵀf [rad] shape=(n,) for one payload's contacts (Jacobians shape=(3, n), outward
     ``normals``, internal ``forces`` shape=(N, 3)), s such that the contact points' mean inward
     normal displacement J·Δq is ``depth`` [m] (the mean over contacts the joints move: not the
     palm's); None if Jᵀf moves them outward or not at all."""
-    tau = sum(J.T @ f for J, f in zip(jacobians, forces))
-    moved = [(J, n) for J, n in zip(jacobians, normals) if np.any(J)]
-    push = np.mean([-np.asarray(n, float) @ (J @ tau) for J, n in moved]) if moved else 0.0
-    return tau * (depth / push) if push > 1e-12 else None
+    s = balanced_scale(jacobians, normals, forces, depth)
+    return None if s is None else s * _jtf(jacobians, forces)
 
 
 @dataclass
 class Squeeze:
     """A squeeze: ``delta`` Δq [rad] shape=(n_joints,) (the grasp's, the sum of its payloads'),
     ``kind`` used (``"balanced"``, ``"normals"``, ``"balanced+normals"`` when some payloads fell
-    back, ``"none"`` without contacts) and ``forces``: per payload of the ``groups`` given, its
-    internal forces shape=(N, 3) [N] (normal force ≥ :data:`INTERNAL_F_MIN`, outward-normal
-    convention of the contacts' order), or None where it was squeezed along the normals."""
+    back, ``"none"`` without contacts); per payload of the ``groups`` given, ``forces``: its
+    internal forces shape=(N, 3) [N], in its contacts' order, the forces the fingers apply *on*
+    the payload (inward normal component −f·n ≥ :data:`INTERNAL_F_MIN`), and ``scales``: its s
+    [rad/(N·m)] (its Δq = s·Jᵀf); both None where it was squeezed along the normals."""
 
     delta: np.ndarray
     kind: str
     forces: list[np.ndarray | None]
+    scales: list[float | None]
 
 
 def squeeze_targets(kind: str, groups: list[dict], depth: float, n_joints: int) -> Squeeze:
@@ -88,23 +103,29 @@ def squeeze_targets(kind: str, groups: list[dict], depth: float, n_joints: int) 
 
     ``groups``: one dict per payload with its contacts' ``jacobians`` (each shape=(3, n)),
     outward ``normals``, ``points`` [m], and the payload's ``center`` [m], ``mu`` and
-    ``n_edges``. A payload's Δq is its own; the grasp's is their sum.
+    ``n_edges``. A payload's Δq is its own, with its own scale (its contacts travel ``depth`` on
+    average under it alone); the grasp's is their sum.
     """
     if kind not in SQUEEZE_KINDS:
         raise ValueError(f"squeeze must be one of {SQUEEZE_KINDS}, got {kind!r}")
     forces: list[np.ndarray | None] = [None] * len(groups)
+    scales: list[float | None] = [None] * len(groups)
     live = [i for i, g in enumerate(groups) if g["jacobians"]]
     if not live:
-        return Squeeze(np.zeros(n_joints), "none", forces)
+        return Squeeze(np.zeros(n_joints), "none", forces, scales)
     if kind == "normals":      # every contact at once, as the hold test did before the balanced kind
         return Squeeze(normals_delta([J for i in live for J in groups[i]["jacobians"]],
-                                     [n for i in live for n in groups[i]["normals"]], depth), "normals", forces)
+                                     [n for i in live for n in groups[i]["normals"]], depth), "normals",
+                       forces, scales)
     total, used = 0.0, set()
     for i in live:
         g = groups[i]
         f = internal_forces(g["points"], g["normals"], g["mu"], g["center"], g["n_edges"])
-        dq = None if f is None else balanced_delta(g["jacobians"], g["normals"], f, depth)
-        forces[i] = None if dq is None else f
-        total = total + (normals_delta(g["jacobians"], g["normals"], depth) if dq is None else dq)
-        used.add("normals" if dq is None else "balanced")
-    return Squeeze(total, "+".join(k for k in SQUEEZE_KINDS if k in used), forces)
+        s = None if f is None else balanced_scale(g["jacobians"], g["normals"], f, depth)
+        if s is None:
+            total = total + normals_delta(g["jacobians"], g["normals"], depth)
+        else:
+            forces[i], scales[i] = f, s
+            total = total + s * _jtf(g["jacobians"], f)
+        used.add("normals" if s is None else "balanced")
+    return Squeeze(total, "+".join(k for k in SQUEEZE_KINDS if k in used), forces, scales)

@@ -33,10 +33,12 @@ def squeeze_record(hand, grasp, params: HoldParams = HoldParams()) -> dict:
 
     ``kind`` (balanced / normals / balanced+normals / none), ``depth`` [m] (the contacts' mean
     inward travel), ``joints``: the squeeze pose, every movable joint by name [rad], the grasp's
-    joints plus Δq clipped to the joint limits; ``internal_forces``: per contact of the file's
-    ``contacts`` (in their order) its internal force [N] in the hand root frame at the scale
-    ``f_min`` (normal force ≥ 1 N; the servo sets the real scale), null where its payload was
-    squeezed along the normals.
+    joints plus Δq clipped to the joint limits (Δq = Σ_j s_j·J_jᵀf_j over the payloads);
+    ``internal_forces``: per contact of the file's ``contacts`` (in their order) its internal
+    force [N] in the hand root frame, applied on the payload (−f·normal ≥ ``f_min`` = 1 N),
+    null where its payload was squeezed along the normals; ``scales``: per payload name its s_j
+    [rad/(N·m)] (null there), so that a servo of gain kp presses a blocked finger with about
+    kp·s_j·f.
     """
     model = hand.model
     data = model.createData()
@@ -64,4 +66,4 @@ def squeeze_record(hand, grasp, params: HoldParams = HoldParams()) -> dict:
             forces[i] = None if f is None else f[k].tolist()
     return {"kind": sq.kind, "depth": params.squeeze_depth,
             "joints": dict(zip(hand.joint_names, target.tolist())),
-            "internal_forces": forces, "f_min": INTERNAL_F_MIN}
+            "internal_forces": forces, "f_min": INTERNAL_F_MIN, "scales": dict(zip(names, sq.scales))}
