@@ -13,6 +13,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from cxopt.errors import HandError
 from cxopt.hand import generator as gen
 from cxopt.hand.spec import read_hand_spec
 from cxopt.hand.spheres import merge_capsules
@@ -294,3 +295,66 @@ def test_the_hand_extent_encloses_its_geometry_at_neutral(name):
                    for i, g in enumerate(hand.collision_model.geometryObjects))
     assert farthest <= hand.extent <= 1.1 * farthest
     assert 0.1 < hand.extent < 0.3                                   # a hand, in metres
+
+
+# ---------------------------------------------------------------------------- bad hand specs
+_UTAH_SPEC = (DATA / "utah_mit" / "utah_mit.toml").read_text()
+
+
+@pytest.mark.parametrize("old, new, key, problem", [
+    ("frozen = {}", "frozen = 5", "frozen", "must be a table joint name -> value [deg]"),
+    ("frozen = {}", 'frozen = ["ring_roll"]', "frozen", "must be a table joint name -> value [deg]"),
+    ("frozen = {}", 'frozen = {ring_roll = "10"}', "frozen.ring_roll", "must be a finite number [deg]"),
+    ("frozen = {}", "frozen = {ring_roll = nan}", "frozen.ring_roll", "must be a finite number [deg]"),
+    ("frozen = {}", "frozen = {ring_roll = 500.0}", "frozen.ring_roll",
+     "500 deg is outside the joint's URDF limits [-60, 60] deg"),
+    ("frozen = {}", "frozen = {nope = 1.0}", "frozen.nope", "unknown joint 'nope'"),
+    ('thumb = ["thumb_roll_link", "thumb_proximal", "thumb_medial", "thumb_distal", "thumb_tip"]', "thumb = []",
+     "fingers.thumb", "is empty: give at least one link name"),
+    ('thumb = ["thumb_roll_link", "thumb_proximal", "thumb_medial", "thumb_distal", "thumb_tip"]', 'thumb = "thumb_tip"',
+     "fingers.thumb", "must be a list of link names"),
+    ('thumb = ["thumb_roll_link", "thumb_proximal", "thumb_medial", "thumb_distal", "thumb_tip"]', 'thumb = [1, 2]',
+     "fingers.thumb", "must be a list of link names"),
+    ("contact_links = ", "contact_links = []", "contact_links", "is empty: give at least one link name"),
+    ("contact_links = ", 'contact_links = ["", "palm"]', "contact_links", "must be a list of link names"),
+    ('name = "utah_mit"', "name = 3", "name", "must be a non-empty string"),
+    ("description = ", "description = 7", "description", "must be a string"),
+    ('root = "palm"', "root = 1", "root", "must be a string"),
+])
+def test_a_bad_hand_spec_is_one_hand_error(tmp_path, old, new, key, problem):
+    """Every key of a hand spec has its type checked: a HandError naming the spec and the key
+    (the line of the shipped spec that starts with ``old`` becomes ``new``)."""
+    import shutil
+
+    from cxopt.hand.library import load_hand
+
+    shutil.copy(UTAH, tmp_path / "utah_mit.urdf")
+    lines = _UTAH_SPEC.splitlines()
+    (i,) = [k for k, line in enumerate(lines) if line.startswith(old)]
+    lines[i] = new
+    spec = tmp_path / "utah_mit.toml"
+    spec.write_text("\n".join(lines) + "\n")
+    with pytest.raises(HandError) as err:
+        load_hand(spec)
+    assert err.value.path == str(spec) and err.value.key == key
+    assert problem in err.value.problem
+
+
+def test_a_hand_spec_that_is_not_utf8_is_one_hand_error(tmp_path):
+    spec = tmp_path / "h.toml"
+    spec.write_bytes(_UTAH_SPEC.encode().replace(b"# links allowed", b"# \xff links allowed"))
+    with pytest.raises(HandError) as err:
+        read_hand_spec(spec)
+    assert err.value.key == "" and "not UTF-8 text (byte 0xff on line 6)" in err.value.problem
+
+
+def test_a_frozen_joint_at_its_limit_loads(tmp_path):
+    import shutil
+
+    from cxopt.hand.library import load_hand
+
+    shutil.copy(UTAH, tmp_path / "utah_mit.urdf")
+    spec = tmp_path / "utah_mit.toml"
+    spec.write_text(_UTAH_SPEC.replace("frozen = {}", "frozen = {ring_roll = -60.0}"))
+    hand = load_hand(spec)
+    assert hand.frozen["ring_roll"] == pytest.approx(math.radians(-60))

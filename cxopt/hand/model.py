@@ -170,8 +170,12 @@ class HandModel:
                 raise HandError(self.urdf_path, f"joint {name}", "needs finite <limit lower upper> with lower <= upper")
         self.frozen = {}
         for name, deg in spec.frozen_deg.items():
-            self.joint_index(name, source=spec.source, key=f"frozen.{name}")
-            self.frozen[name] = math.radians(deg)
+            i = self.joint_index(name, source=spec.source, key=f"frozen.{name}")
+            value = math.radians(deg)
+            if not self.lower[i] - 1e-12 <= value <= self.upper[i] + 1e-12:
+                raise HandError(spec.source, f"frozen.{name}", f"{deg:g} deg is outside the joint's URDF limits "
+                                f"[{math.degrees(self.lower[i]):g}, {math.degrees(self.upper[i]):g}] deg")
+            self.frozen[name] = value
         self.fingers = self._find_fingers()
         self.contact_links = self._contact_links()
 

@@ -39,10 +39,28 @@ class HandSpec:
     description: str = ""
 
 
-def _str_list(path, key, value) -> list[str]:
-    if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
-        raise HandError(path, key, "must be a list of strings")
+def _str_list(path, key, value, links: bool = False) -> list[str]:
+    """``value`` as a list of strings; ``links``: a non-empty list of non-empty link names."""
+    what = "link names" if links else "strings"
+    if not isinstance(value, list) or not all(isinstance(v, str) and (v or not links) for v in value):
+        raise HandError(path, key, f"must be a list of {what}")
+    if links and not value:
+        raise HandError(path, key, "is empty: give at least one link name")
     return list(value)
+
+
+def _read_text(path: Path) -> str:
+    """The file's text (TOML is UTF-8); a HandError naming the file if it is not UTF-8."""
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise HandError(path, "", f"cannot read ({exc.strerror or exc})") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[:exc.start].count(b"\n") + 1
+        raise HandError(path, "", f"not UTF-8 text (byte 0x{data[exc.start]:02x} on line {line}): "
+                        "a TOML file must be UTF-8") from None
 
 
 def read_hand_spec(path: str | Path) -> HandSpec:
@@ -51,7 +69,7 @@ def read_hand_spec(path: str | Path) -> HandSpec:
     if not path.is_file():
         raise HandError(path, "", "hand spec file not found")
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(_read_text(path))
     except tomllib.TOMLDecodeError as exc:
         raise HandError(path, "", f"not valid TOML ({exc})") from None
     unknown = sorted(set(data) - _KEYS)
@@ -71,19 +89,26 @@ def read_hand_spec(path: str | Path) -> HandSpec:
     if "fingers" in data:
         if not isinstance(data["fingers"], dict) or not data["fingers"]:
             raise HandError(path, "fingers", "must be a non-empty table finger -> list of links")
-        fingers = {k: _str_list(path, f"fingers.{k}", v) for k, v in data["fingers"].items()}
-    contact = _str_list(path, "contact_links", data["contact_links"]) if "contact_links" in data else None
+        fingers = {k: _str_list(path, f"fingers.{k}", v, links=True)
+                   for k, v in data["fingers"].items()}
+    contact = None
+    if "contact_links" in data:         # empty: a hand that may touch nothing cannot grasp
+        contact = _str_list(path, "contact_links", data["contact_links"], links=True)
+    if not isinstance(data.get("frozen", {}), dict):
+        raise HandError(path, "frozen", "must be a table joint name -> value [deg]")
     frozen = {}
     for k, v in data.get("frozen", {}).items():
         if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
             raise HandError(path, f"frozen.{k}", "must be a finite number [deg]")
         frozen[k] = float(v)
     name = data.get("name", path.stem)
-    if not isinstance(name, str):
-        raise HandError(path, "name", "must be a string")
+    if not isinstance(name, str) or not name:
+        raise HandError(path, "name", "must be a non-empty string")
     root = data.get("root")
     if root is not None and not isinstance(root, str):
         raise HandError(path, "root", "must be a string (a link name)")
+    if not isinstance(data.get("description", ""), str):
+        raise HandError(path, "description", "must be a string")
     return HandSpec(name=name, urdf=urdf, source=path, root=root, fingers=fingers,
                     contact_links=contact, frozen_deg=frozen, package_dirs=pkgs,
-                    description=str(data.get("description", "")))
+                    description=data.get("description", ""))
