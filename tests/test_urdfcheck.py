@@ -58,14 +58,61 @@ def test_the_base_urdf_loads(tmp_path, capfd):
     ('<mass value="0.01"/>', '<mass value="light"/>', "link prox", "<inertial>: needs <mass value=...>"),
     ('<sphere radius="0.008"/>', '<mesh/>', "link dist", "<mesh> needs the attribute 'filename'"),
     ('<sphere radius="0.008"/>', '<mesh filename="no_such.stl"/>', "link dist", "mesh file 'no_such.stl' not found"),
+    # urdfdom takes these, the solve cannot use them (NaN axis, a hang, errors naming nothing)
+    ('<axis xyz="0 1 0"/>', '<axis xyz="0 0 0"/>', "joint j1", "<axis xyz='0 0 0'> is zero"),
+    ('<sphere radius="0.008"/>', '<sphere radius="0"/>', "link dist", "<collision>: <sphere radius='0'> must be positive"),
+    ('<cylinder radius="0.007"', '<cylinder radius="-0.007"', "link prox", "<cylinder radius='-0.007'> must be positive"),
+    ('length="0.03"', 'length="0"', "link prox", "<cylinder length='0'> must be positive"),
+    ('<box size="0.08 0.08 0.01"/>', '<box size="0.08 0 0.01"/>', "link palm", "<box size='0.08 0 0.01'> must be 3 positive"),
+    ('<mass value="0.01"/>', '<mass value="-1"/>', "link prox", "<mass value='-1'> is negative"),
+    ('<inertia ixx="1e-6"', '<inertia ixx="-1e-6"', "link prox", "<inertia ixx='-1e-6'>: a moment of inertia cannot be negative"),
+    ('<inertia ixx="1e-6"', '<inertia ixx="inf"', "link prox", "<inertia> needs finite numbers for ixx"),
+    ('<sphere radius="0.008"/>', '<mesh filename="meshes/empty.stl"/>', "link dist", "(TMP/meshes/empty.stl) is empty"),
+    ('<sphere radius="0.008"/>', '<mesh filename="meshes/dir.stl"/>', "link dist", "is a directory, not a mesh file"),
+    ('<sphere radius="0.008"/>', '<mesh filename="meshes/text.stl"/>', "link dist", "is not an STL mesh"),
+    ('<sphere radius="0.008"/>', '<mesh filename="meshes/cut.stl"/>', "link dist", "a binary STL of 12 triangles needs 684 bytes, it has 184"),
+    ('<sphere radius="0.008"/>', '<mesh filename="meshes/text.txt"/>', "link dist", "has an unknown mesh format '.txt'"),
+    ('<sphere radius="0.008"/>', '<mesh filename="meshes/text.obj"/>', "link dist", "mesh file 'meshes/text.obj' is not a mesh assimp can read"),
+    ('<sphere radius="0.008"/>', '<mesh filename="meshes/box.stl" scale="-1 1 1"/>', "link dist", "<mesh scale='-1 1 1'> must be 3 positive"),
+    ('<sphere radius="0.008"/>', '<mesh filename="meshes/box.stl" scale="1 nan 1"/>', "link dist", "<mesh scale='1 nan 1'> must be 3 numbers"),
 ])
 def test_a_urdf_urdfdom_rejects_is_one_hand_error(tmp_path, capfd, old, new, key, problem):
+    import trimesh
+
     assert old in GOOD
+    meshes = tmp_path / "meshes"
+    meshes.mkdir()
+    (meshes / "empty.stl").write_bytes(b"")
+    (meshes / "dir.stl").mkdir()
+    for name in ("text.stl", "text.txt", "text.obj"):
+        (meshes / name).write_text("not a mesh\n")
+    (meshes / "cut.stl").write_bytes(bytes(80) + (12).to_bytes(4, "little") + bytes(100))   # 12 triangles: 684 bytes
+    trimesh.creation.box(extents=[0.01, 0.01, 0.01]).export(meshes / "box.stl")
     with pytest.raises(HandError) as err:
         _hand(tmp_path, GOOD.replace(old, new, 1))
     assert err.value.path == str(tmp_path / "h.urdf") and err.value.key == key
-    assert problem in err.value.problem
-    assert capfd.readouterr().err == ""            # urdfdom never printed
+    assert problem.replace("TMP", str(tmp_path)) in err.value.problem and "\n" not in err.value.problem
+    assert capfd.readouterr().err == ""            # urdfdom (and assimp) never printed
+
+
+def test_a_visual_is_checked_for_syntax_only(tmp_path, capfd):
+    """cxopt never reads a visual: a zero-size visual shape or a mirrored visual mesh loads."""
+    visual = '<visual><geometry><sphere radius="0"/></geometry></visual><visual><geometry><mesh filename="x.stl" scale="-1 1 1"/></geometry></visual>'
+    hand = _hand(tmp_path, GOOD.replace('<link name="dist">', f'<link name="dist">{visual}'))
+    assert hand.collision_model.ngeoms == 3
+    assert capfd.readouterr().err == ""
+
+
+def test_a_massless_link_loads(tmp_path):
+    """A mass of 0 (a dummy link) is no error; a negative one is (the parameter table)."""
+    _hand(tmp_path, GOOD.replace('<mass value="0.01"/>', '<mass value="0"/>'))
+
+
+def test_a_urdf_that_is_not_utf8_is_one_hand_error(tmp_path):
+    urdf = tmp_path / "h.urdf"
+    urdf.write_bytes(GOOD.replace("<robot", "<!-- \xff --><robot", 1).encode("latin-1"))
+    with pytest.raises(HandError, match="not valid XML"):
+        HandModel(HandSpec(name="h", urdf=urdf))
 
 
 def test_urdfdom_output_is_folded_into_one_error(tmp_path, capfd):

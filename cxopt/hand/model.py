@@ -15,7 +15,7 @@ import pinocchio as pin
 from ..errors import HandError
 from .resources import cmeel_share_dirs
 from .spec import HandSpec
-from .urdfcheck import check_urdf_xml, mesh_link, urdfdom_quiet
+from .urdfcheck import check_urdf_xml, mesh_candidates, mesh_link, urdfdom_quiet
 
 
 @dataclass(frozen=True)
@@ -50,14 +50,14 @@ class UrdfTree:
     limits: dict[str, tuple[float, float]] = field(default_factory=dict)
 
 
-def _read_tree(urdf: Path) -> UrdfTree:
+def _read_tree(urdf: Path, mesh_dirs: list[str] | None = None) -> UrdfTree:
     try:
         robot = ET.parse(urdf).getroot()
     except ET.ParseError as exc:
         raise HandError(urdf, "", f"not valid XML ({exc})") from None
     except OSError as exc:
         raise HandError(urdf, "", f"cannot read ({exc.strerror or exc})") from None
-    check_urdf_xml(urdf, robot)
+    check_urdf_xml(urdf, robot, mesh_dirs)
     links = [el.get("name") for el in robot.findall("link")]
     parent, joint_of, jtype, limits = {}, {}, {}, {}
     for el in robot.findall("joint"):
@@ -73,14 +73,35 @@ def _read_tree(urdf: Path) -> UrdfTree:
 
 
 def _load_error(urdf: Path, message: str, package_dirs: list[str]) -> HandError:
-    """Pinocchio's failure as a HandError; a missing mesh names its link and the folders
-    searched (Pinocchio looks a relative or ``package://`` mesh path up in ``package_dirs``)."""
+    """Pinocchio's failure as a one-line HandError; a missing mesh names its link and the folders
+    searched (Pinocchio looks a relative or ``package://`` mesh path up in ``package_dirs``), a
+    mesh assimp cannot read names its link and assimp's reason (coal's message is a page: the
+    C++ file, function and line, and a hint)."""
     missing = re.fullmatch(r"Mesh (.+) could not be found\.?", message.strip())
     link = missing and mesh_link(ET.parse(urdf).getroot(), missing.group(1))
     if link:
         return HandError(urdf, f"link {link}", f"mesh file {missing.group(1)!r} not found (looked up in "
                          f"{', '.join(package_dirs)})")
-    return HandError(urdf, "", f"Pinocchio cannot load it ({message})")
+    if "mesh_loader" in message and "message:" in message:
+        said = message.split("message:", 1)[1].split("Hint:", 1)[0]
+        reason = "; ".join(line.strip() for line in said.splitlines() if line.strip())
+        file = re.search(r"(?:in file|resource) (\S+)", said)
+        link = file and _mesh_file_link(urdf, Path(file.group(1)), package_dirs)
+        if link:
+            return HandError(urdf, f"link {link[0]}", f"mesh file {link[1]!r} is not a mesh assimp can read ({reason})")
+        return HandError(urdf, "", f"Pinocchio cannot read a mesh ({reason})")
+    one_line = "; ".join(line.strip() for line in message.splitlines() if line.strip())
+    return HandError(urdf, "", f"Pinocchio cannot load it ({one_line})")
+
+
+def _mesh_file_link(urdf: Path, path: Path, package_dirs: list[str]) -> tuple[str, str] | None:
+    """(link, filename attribute) of the collision ``<mesh>`` of ``urdf`` that is the file ``path``."""
+    for link in ET.parse(urdf).getroot().findall("link"):
+        for mesh in link.iterfind("./collision/geometry/mesh"):
+            name = mesh.get("filename", "")
+            if any(c.resolve() == path.resolve() for c in mesh_candidates(urdf, name, package_dirs)):
+                return link.get("name"), name
+    return None
 
 
 def _meshes_as_hulls(model, collision_model, urdf: Path) -> None:
@@ -142,8 +163,8 @@ class HandModel:
         self.urdf_path = Path(spec.urdf).resolve()
         if not self.urdf_path.is_file():
             raise HandError(spec.source or self.urdf_path, "urdf", f"URDF file not found: {self.urdf_path}")
-        self._tree = _read_tree(self.urdf_path)
         package_dirs = [str(p) for p in [*spec.package_dirs, self.urdf_path.parent, *cmeel_share_dirs()]]
+        self._tree = _read_tree(self.urdf_path, package_dirs)
         try:
             with urdfdom_quiet(self.urdf_path):
                 self.model, self.collision_model = pin.buildModelsFromUrdf(

@@ -16,6 +16,7 @@ import sys
 import tempfile
 import threading
 import xml.etree.ElementTree as ET
+from collections.abc import Sequence
 from pathlib import Path
 
 from ..errors import HandError
@@ -42,12 +43,14 @@ def _number(text: str) -> bool:
         return False
 
 
-def _vector_problem(el: ET.Element | None, attr: str, n: int = 3) -> str | None:
+def _vector_problem(el: ET.Element | None, attr: str, n: int = 3, positive: bool = False) -> str | None:
     if el is None or el.get(attr) is None:
         return None
     parts = el.get(attr).split()
     if len(parts) != n or not all(_number(p) for p in parts):
         return f"<{el.tag} {attr}={el.get(attr)!r}> must be {n} numbers"
+    if positive and not all(float(p) > 0 for p in parts):
+        return f"<{el.tag} {attr}={el.get(attr)!r}> must be {n} positive numbers"
     return None
 
 
@@ -70,13 +73,18 @@ def _geometry_problem(el: ET.Element) -> str | None:
     for attr in _GEOMETRY[shape.tag]:
         if shape.get(attr) is None:
             return f"<{shape.tag}> needs the attribute {attr!r}"
+    # a collision shape must have a volume (urdfdom takes any number; a zero or negative size
+    # hangs or breaks the solve); cxopt never reads a visual, so only its syntax is checked
+    positive = el.tag == "collision"
     if shape.tag == "box":
-        bad = _vector_problem(shape, "size")
+        bad = _vector_problem(shape, "size", positive=positive)
     elif shape.tag == "mesh":
-        bad = _vector_problem(shape, "scale")
+        bad = _vector_problem(shape, "scale", positive=positive)
     else:
         bad = next((f"<{shape.tag} {a}={shape.get(a)!r}> must be a number"
                     for a in _GEOMETRY[shape.tag] if not _number(shape.get(a))), None)
+        bad = bad or next((f"<{shape.tag} {a}={shape.get(a)!r}> must be positive" for a in _GEOMETRY[shape.tag]
+                           if positive and not float(shape.get(a)) > 0), None)
     if bad:
         return bad
     material = el.find("material")
@@ -94,6 +102,11 @@ def _inertial_problem(el: ET.Element) -> str | None:
     missing = [a for a in _INERTIA if not _number(inertia.get(a, ""))]
     if missing:
         return f"<inertia> needs finite numbers for {', '.join(missing)}"
+    if float(mass.get("value")) < 0:            # 0 is a massless (dummy) link
+        return f"<mass value={mass.get('value')!r}> is negative"
+    negative = [f"{a}={inertia.get(a)!r}" for a in ("ixx", "iyy", "izz") if float(inertia.get(a)) < 0]
+    if negative:
+        return f"<inertia {' '.join(negative)}>: a moment of inertia cannot be negative"
     return _origin_problem(el)
 
 
@@ -125,7 +138,11 @@ def _joint_problem(el: ET.Element, links: set[str]) -> str | None:
             elif tag != "mimic" or attr != "joint":
                 if not _number(value):
                     return f"<{tag} {attr}={value!r}> must be a finite number"
-    return _origin_problem(el) or _vector_problem(el.find("axis"), "xyz")
+    axis = el.find("axis")
+    bad = _origin_problem(el) or _vector_problem(axis, "xyz")
+    if not bad and axis is not None and axis.get("xyz") is not None and not any(float(v) for v in axis.get("xyz").split()):
+        bad = f"<axis xyz={axis.get('xyz')!r}> is zero: a joint axis needs a direction"
+    return bad
 
 
 def _unique_name(urdf: Path, el: ET.Element, seen: set[str]) -> str:
@@ -139,12 +156,15 @@ def _unique_name(urdf: Path, el: ET.Element, seen: set[str]) -> str:
     return name
 
 
-def check_urdf_xml(urdf: Path, robot: ET.Element) -> None:
+def check_urdf_xml(urdf: Path, robot: ET.Element, mesh_dirs: Sequence[str | Path] | None = None) -> None:
     """Raise :class:`HandError` naming ``urdf``, the element and the problem for what urdfdom
     would reject (or silently drop) in the parsed ``robot`` element: missing or duplicate names,
     unknown joint types, joints without parent/child or with links that do not exist, revolute
     and prismatic joints without ``<limit>``, malformed numbers, geometry and inertials, and link
-    trees that are not one tree."""
+    trees that are not one tree; and for what urdfdom takes but the solve cannot use: a zero
+    joint axis, a collision shape without volume (a size or mesh scale not positive), a negative
+    mass or moment of inertia, a collision mesh file that is not a mesh (:func:`check_mesh_files`,
+    looked up in ``mesh_dirs``)."""
     if robot.tag != "robot":
         raise HandError(urdf, "", f"the root element is <{robot.tag}>, not <robot>")
     if not robot.get("name"):
@@ -176,6 +196,7 @@ def check_urdf_xml(urdf: Path, robot: ET.Element) -> None:
     if len(roots) != 1:
         raise HandError(urdf, "link", f"expected one root link (a link no joint has as child), found {roots or 'none'}")
     _check_reachable(urdf, robot, roots[0], links)
+    check_mesh_files(urdf, robot, mesh_dirs)
 
 
 def _check_reachable(urdf: Path, robot: ET.Element, root: str, links: set[str]) -> None:
@@ -201,6 +222,71 @@ def mesh_link(robot: ET.Element, filename: str) -> str | None:
             if mesh.get("filename") == filename:
                 return link.get("name")
     return None
+
+
+# what assimp (coal's mesh loader) reads, by file name ending; MuJoCo reads STL and OBJ
+MESH_SUFFIXES = (".stl", ".obj", ".dae", ".ply", ".off", ".3ds", ".fbx", ".gltf", ".glb", ".x3d")
+
+
+def mesh_candidates(urdf: Path, filename: str, mesh_dirs: Sequence[str | Path] | None = None) -> list[Path]:
+    """Where a loader looks for the file ``filename`` of a ``<mesh>`` in ``urdf``, in order.
+    Pinocchio's (``mesh_dirs``: its package folders): the path after ``package://``, or a relative
+    path, in each folder. MuJoCo's (``mesh_dirs`` None, :func:`cxopt.sim.mjcf.urdf_for_mujoco`): a
+    ``package://`` path in the URDF's folder, the folders above it and the installed packages'
+    share folders, a relative path beside the URDF."""
+    from .resources import cmeel_share_dirs
+
+    name = filename.removeprefix("package://") if filename.startswith("package://") else filename.removeprefix("file://")
+    if Path(name).is_absolute():
+        return [Path(name)]
+    if mesh_dirs is None:
+        mesh_dirs = ([urdf.parent, *urdf.parents, *cmeel_share_dirs()] if filename.startswith("package://")
+                     else [urdf.parent])
+    return [Path(d) / name for d in mesh_dirs]
+
+
+def mesh_file_problem(path: Path) -> str | None:
+    """What makes the file ``path`` unreadable as a mesh (not a regular file, empty, an unknown
+    format, an STL too short for its header or its triangles), or None."""
+    if not path.is_file():
+        return "is a directory, not a mesh file" if path.is_dir() else "is not a regular file"
+    size = path.stat().st_size
+    if size == 0:
+        return "is empty"
+    if path.suffix.lower() not in MESH_SUFFIXES:
+        return (f"has an unknown mesh format {repr(path.suffix) if path.suffix else '(no suffix)'} "
+                f"(give one of {', '.join(MESH_SUFFIXES)})")
+    if path.suffix.lower() == ".stl":
+        try:
+            with path.open("rb") as f:
+                head = f.read(84)
+        except OSError as exc:
+            return f"cannot be read ({exc.strerror or exc})"
+        if head.lstrip().startswith(b"solid"):          # ASCII STL (or a binary one so headed)
+            return None
+        if len(head) < 84:
+            return f"is not an STL mesh ({size} bytes: shorter than a binary STL's 84-byte header)"
+        n = int.from_bytes(head[80:84], "little")
+        if n == 0:
+            return "is a binary STL without triangles"
+        if size < 84 + 50 * n:
+            return f"is not an STL mesh (a binary STL of {n} triangles needs {84 + 50 * n} bytes, it has {size})"
+    return None
+
+
+def check_mesh_files(urdf: Path, robot: ET.Element, mesh_dirs: Sequence[str | Path] | None = None) -> None:
+    """A :class:`HandError` naming the link if a collision ``<mesh>`` file, where it is found
+    (:func:`mesh_candidates`), is not a mesh file (:func:`mesh_file_problem`): Pinocchio's
+    mesh loader (assimp) and MuJoCo print pages about it. A mesh found nowhere is left to the
+    loader, which names the folders it searched."""
+    for link in robot.findall("link"):
+        for mesh in link.iterfind("./collision/geometry/mesh"):
+            filename = mesh.get("filename")
+            found = next((p for p in mesh_candidates(urdf, filename, mesh_dirs) if p.exists()), None)
+            problem = found and mesh_file_problem(found)
+            if problem:
+                raise HandError(urdf, f"link {link.get('name')}", f"<collision> mesh file {filename!r} "
+                                f"({found}) {problem}")
 
 
 _URDFDOM_LINE = re.compile(r"^Error:\s+(.*)$")
