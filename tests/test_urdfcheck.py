@@ -6,6 +6,7 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+import numpy as np
 import pinocchio as pin
 import pytest
 
@@ -73,7 +74,7 @@ def test_the_base_urdf_loads(tmp_path, capfd):
     ('<sphere radius="0.008"/>', '<mesh filename="meshes/cut.stl"/>', "link dist", "a binary STL of 12 triangles needs 684 bytes, it has 184"),
     ('<sphere radius="0.008"/>', '<mesh filename="meshes/text.txt"/>', "link dist", "has an unknown mesh format '.txt'"),
     ('<sphere radius="0.008"/>', '<mesh filename="meshes/text.obj"/>', "link dist", "mesh file 'meshes/text.obj' is not a mesh assimp can read"),
-    ('<sphere radius="0.008"/>', '<mesh filename="meshes/box.stl" scale="-1 1 1"/>', "link dist", "<mesh scale='-1 1 1'> must be 3 positive"),
+    ('<sphere radius="0.008"/>', '<mesh filename="meshes/box.stl" scale="1 0 1"/>', "link dist", "<mesh scale='1 0 1'> has a zero component"),
     ('<sphere radius="0.008"/>', '<mesh filename="meshes/box.stl" scale="1 nan 1"/>', "link dist", "<mesh scale='1 nan 1'> must be 3 numbers"),
 ])
 def test_a_urdf_urdfdom_rejects_is_one_hand_error(tmp_path, capfd, old, new, key, problem):
@@ -201,3 +202,18 @@ def test_stderr_is_captured_only_in_the_main_thread(tmp_path):
     with urdfdom_quiet(urdf):
         assert os.fstat(2).st_ino != before                # the main thread captures
     assert os.fstat(2).st_ino == before
+
+
+def test_a_mirrored_collision_mesh_loads(tmp_path):
+    """A negative mesh scale mirrors the mesh (a left hand from a right hand's meshes): no error,
+    and the link's hull is the mirror image."""
+    import trimesh
+
+    (tmp_path / "meshes").mkdir()
+    trimesh.creation.box(extents=[0.01, 0.02, 0.03]).apply_translation([0.01, 0, 0]).export(tmp_path / "meshes" / "b.stl")
+    for scale, sign in (("1 1 1", 1), ("-1 1 1", -1)):
+        hand = _hand(tmp_path, GOOD.replace('<sphere radius="0.008"/>', f'<mesh filename="meshes/b.stl" scale="{scale}"/>'))
+        gid = next(i for i, g in enumerate(hand.collision_model.geometryObjects) if hand.link_of_geometry(i) == "dist")
+        g = hand.collision_model.geometryObjects[gid].geometry
+        g.computeLocalAABB()
+        assert np.asarray(g.aabb_center)[0] == pytest.approx(sign * 0.01, abs=1e-6)

@@ -78,8 +78,11 @@ def _geometry_problem(el: ET.Element) -> str | None:
     positive = el.tag == "collision"
     if shape.tag == "box":
         bad = _vector_problem(shape, "size", positive=positive)
-    elif shape.tag == "mesh":
-        bad = _vector_problem(shape, "scale", positive=positive)
+    elif shape.tag == "mesh":             # a negative scale mirrors the mesh (a left hand from a right one)
+        bad = _vector_problem(shape, "scale")
+        if not bad and positive and shape.get("scale") is not None and \
+                not all(float(v) != 0 for v in shape.get("scale").split()):
+            bad = f"<mesh scale={shape.get('scale')!r}> has a zero component: the mesh would have no volume"
     else:
         bad = next((f"<{shape.tag} {a}={shape.get(a)!r}> must be a number"
                     for a in _GEOMETRY[shape.tag] if not _number(shape.get(a))), None)
@@ -162,7 +165,7 @@ def check_urdf_xml(urdf: Path, robot: ET.Element, mesh_dirs: Sequence[str | Path
     unknown joint types, joints without parent/child or with links that do not exist, revolute
     and prismatic joints without ``<limit>``, malformed numbers, geometry and inertials, and link
     trees that are not one tree; and for what urdfdom takes but the solve cannot use: a zero
-    joint axis, a collision shape without volume (a size or mesh scale not positive), a negative
+    joint axis, a collision shape without volume (a size not positive, a mesh scale with a zero component), a negative
     mass or moment of inertia, a collision mesh file that is not a mesh (:func:`check_mesh_files`,
     looked up in ``mesh_dirs``)."""
     if robot.tag != "robot":
