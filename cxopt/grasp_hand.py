@@ -3,9 +3,10 @@
 :func:`cxopt.grasp.read_grasps` checks a file's own content; :func:`check_grasp_hand` what
 needs the URDF, read as written (:func:`cxopt.hand.model.read_urdf_tree`, no Pinocchio model):
 the grasp's ``frame`` is the URDF's root link (every pose and point of the file is in that
-frame), and every joint of the grasp is within its URDF ``<limit>`` to
-:data:`JOINT_LIMIT_TOL`. The hold test (:mod:`cxopt.sim.mjcf`) runs it where it loads the
-hand; ``cxopt validate`` runs it on every grasp before the first simulation.
+frame), every joint of the grasp is within its URDF ``<limit>`` to :data:`JOINT_LIMIT_TOL`,
+and every contact's ``link`` is a link of the URDF. The hold test (:mod:`cxopt.sim.mjcf`) runs
+it where it loads the hand; ``cxopt validate`` runs it on every grasp before the first
+simulation, ``cxopt show`` on every grasp it draws.
 """
 
 from __future__ import annotations
@@ -24,8 +25,8 @@ JOINT_LIMIT_TOL = 1e-6
 
 def check_grasp_hand(grasp: Grasp, source=None, where: str = "") -> None:
     """ResultFileError (``source``, ``where`` + key) if ``grasp.frame`` is set and is not the
-    root link of ``grasp.hand_urdf``, or a joint of the grasp is outside its URDF limits by more
-    than :data:`JOINT_LIMIT_TOL`. Joints the URDF does not limit (or does not have: the
+    root link of ``grasp.hand_urdf``, a joint of the grasp is outside its URDF limits by more
+    than :data:`JOINT_LIMIT_TOL`, or a contact names a link the URDF does not have. Joints the URDF does not limit (or does not have: the
     callers check names) are not checked here."""
     urdf = Path(grasp.hand_urdf)
     if not urdf.is_file():
@@ -41,3 +42,7 @@ def check_grasp_hand(grasp: Grasp, source=None, where: str = "") -> None:
             unit = "m" if tree.joint_type.get(name) == "prismatic" else "rad"
             raise ResultFileError(source, f"{where}joints.{name}",
                                   f"{value:g} {unit} is outside the URDF limits [{lo:g}, {hi:g}] {unit}")
+    links = {tree.root, *tree.parent}
+    for i, c in enumerate(grasp.contacts):
+        if c.link not in links:
+            raise ResultFileError(source, f"{where}contacts[{i}].link", f"no link {c.link!r} in {urdf}")

@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
 from cxopt import __version__
 from cxopt.cli import main
 
+GRASPS = Path(__file__).resolve().parents[1] / "results" / "physics" / "solver_paper_utah_mit_sphere.jsonl"
 
 
 def _fail_on_load_instance(monkeypatch):
@@ -187,6 +190,31 @@ def test_every_reader_of_a_binary_grasp_file_says_so_in_one_line(tmp_path, capsy
         assert run() == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and f"{bad}: not a text file" in err[0]
+
+
+@pytest.mark.parametrize("mutate, key", [
+    (lambda d: d["objects"].append(dict(d["objects"][0])), "objects[1].name"),
+    (lambda d: d["contacts"][0].update(normal=[0, 0, 0]), "contacts[0].normal"),
+    (lambda d: d["verification"].update(passed="false"), "verification.passed"),
+])
+def test_every_reader_of_a_grasp_file_names_its_bad_key_in_one_line(tmp_path, capsys, mutate, key):
+    """validate, show and trace read a grasp file with the same reader: the same one line
+    (the file, the key), exit code 2, before any simulation or picture."""
+    from cxopt.grasp import read_grasps
+    from cxopt.sim.trace import main as trace_main
+
+    (d,) = [json.loads(ln) for ln in GRASPS.read_text().splitlines()[:1]]
+    mutate(d)
+    bad = tmp_path / "bad.jsonl"
+    bad.write_text(json.dumps(d) + "\n")
+    read_grasps(GRASPS)                                 # the committed file itself reads
+    for run in (lambda: main(["validate", str(bad), "--quiet"]),
+                lambda: main(["show", str(bad), "--out", str(tmp_path / "s.png")]), lambda: trace_main([str(bad)])):
+        assert run() == 2
+        out = capsys.readouterr()
+        err = out.err.strip().splitlines()
+        assert out.out == "" and len(err) == 1 and f"{bad}: line 1: {key}:" in err[0]
+    assert not (tmp_path / "s.png").exists()
 
 
 def test_validate_and_show_agree_on_a_file_without_grasps(tmp_path, capsys):

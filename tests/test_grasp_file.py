@@ -60,6 +60,23 @@ def test_single_grasp_is_one_object(tmp_path):
     (lambda d: d["obstacles"][0].pop("normal"), "obstacles[0].normal"),
     (lambda d: [d["obstacles"][0].pop(k) for k in ("normal", "offset", "size")], "obstacles[0].normal"),
     (lambda d: d["obstacles"][0].update(normal=[0, 0, 0]), "obstacles[0].normal"),
+    (lambda d: d["verification"].update(passed="false"), "verification.passed"),
+    (lambda d: d["verification"].update(max_penetration="none"), "verification.max_penetration"),
+    (lambda d: d["objects"].append(dict(d["objects"][0])), "objects[1].name"),
+    (lambda d: d["obstacles"][0].update(name=d["objects"][0]["name"]), "obstacles[0].name"),
+    (lambda d: d["objects"][0].update(size=["big"]), "objects[0].size"),
+    (lambda d: d["objects"][0].update(size=[0.03, 0.03]), "objects[0].size"),
+    (lambda d: d["objects"][0].update(size=[-0.03]), "objects[0].size"),
+    (lambda d: d["objects"][0].update(shape="polytope", size=[0.03] * 3), "objects[0].vertices"),
+    (lambda d: d["objects"][0].update(shape="polytope", vertices=[[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]]),
+     "objects[0].vertices"),
+    (lambda d: d["objects"][0].update(mass=0), "objects[0].mass"),
+    (lambda d: d["contacts"][0].update(normal=[0, 0, 0]), "contacts[0].normal"),
+    (lambda d: d["contacts"][0].update(normal=[5, 0, 0]), "contacts[0].normal"),
+    (lambda d: d["contacts"][0].update(signed_distance=float("nan")), "contacts[0].signed_distance"),
+    (lambda d: d.update(friction=-0.5), "friction"),
+    (lambda d: d.update(friction=float("nan")), "friction"),
+    (lambda d: d["quality"].update(value="high"), "quality.value"),
 ])
 def test_bad_grasp_file(tmp_path, mutate, key):
     d = _grasp("allegro_sphere_table").to_dict()
@@ -69,6 +86,27 @@ def test_bad_grasp_file(tmp_path, mutate, key):
     with pytest.raises(ResultFileError) as err:
         read_grasps(p)
     assert err.value.key == key
+
+
+def test_a_file_error_names_the_file_and_the_key(tmp_path):
+    """One clear line: the file, the key and what is wrong (the CLI prints it and exits with 2)."""
+    d = _grasp("allegro_sphere_table").to_dict()
+    d["contacts"][0]["normal"] = [0, 0, 0]
+    p = tmp_path / "bad.jsonl"
+    p.write_text(json.dumps(d) + "\n")
+    with pytest.raises(ResultFileError) as err:
+        read_grasps(p)
+    assert str(err.value).startswith(f"{p}: line 1: contacts[0].normal: norm 0 is not 1") and "\n" not in str(err.value)
+
+
+def test_a_nearly_unit_normal_is_normalised_and_a_null_quality_reads(tmp_path):
+    d = _grasp("allegro_sphere_table").to_dict()
+    d["contacts"][0]["normal"] = [0.0, 0.0, 1.0004]
+    d["quality"]["value"] = None                       # a Q that could not be computed (NaN written as null)
+    p = tmp_path / "g.json"
+    p.write_text(json.dumps(d))
+    (g,) = read_grasps(p)
+    assert g.contacts[0].normal == pytest.approx([0.0, 0.0, 1.0], abs=1e-15) and g.quality["value"] is None
 
 
 def test_bad_jsonl_line(tmp_path):

@@ -110,6 +110,33 @@ def test_show_errors(grasps, tmp_path, run_cli):
         assert code == 2 and len(err.strip().splitlines()) == 1 and err.startswith("cxopt show: error:")
 
 
+@pytest.mark.parametrize("view", [("inf", "0"), ("nan", "nan")])
+def test_show_needs_finite_view_angles(grasps, tmp_path, run_cli, view):
+    path = write_grasps(tmp_path / "g.json", grasps[:1])
+    code, out, err = run_cli("show", path, "--out", tmp_path / "x.png", "--view", *view)
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1 and "--view" in err
+    assert not (tmp_path / "x.png").exists()
+
+
+@pytest.mark.parametrize("mutate, key", [
+    (lambda g: g.objects[0].update(size=["big"]), "objects[0].size"),
+    (lambda g: g.objects[0].update(shape="polytope", size=[0.03] * 3), "objects[0].vertices"),
+    (lambda g: setattr(g, "friction", -0.5), "friction"),
+    (lambda g: g.quality.update(value="high"), "quality.value"),
+    (lambda g: setattr(g.contacts[0], "normal", [0.0, 0.0, 0.0]), "contacts[0].normal"),
+    (lambda g: setattr(g.contacts[0], "link", "nolink"), "contacts[0].link"),
+])
+def test_show_rejects_what_validate_rejects(grasps, tmp_path, run_cli, mutate, key):
+    """The grasp reader's checks (and the URDF's links) hold for cxopt show as for validate:
+    one line naming the file and the key, exit code 2, no picture."""
+    g = copy.deepcopy(grasps[0])
+    mutate(g)
+    path = write_grasps(tmp_path / "g.json", [g])
+    code, out, err = run_cli("show", path, "--out", tmp_path / "x.png")
+    assert code == 2 and out == "" and err.strip().splitlines()[0].startswith(f"cxopt show: error: {path}: {key}:")
+    assert len(err.strip().splitlines()) == 1 and not (tmp_path / "x.png").exists()
+
+
 # ------------------------------------------------------------------------------ CX-space slices
 @pytest.fixture(scope="module")
 def utah_sphere_grasp():

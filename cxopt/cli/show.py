@@ -6,6 +6,7 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..grasp import read_grasps
+from ..grasp_hand import check_grasp_hand
 from .outputs import check_file
 
 
@@ -49,6 +50,8 @@ def run(args) -> int:
         indices = [i for i in range(len(grasps)) if i not in skip][:args.max]
         if not indices:
             raise InputError(args.result, "", "no grasps in the file (only batch task errors)")
+    for i in indices:                   # what needs the URDF, before the first picture
+        check_grasp_hand(grasps[i], args.result, f"grasp {i}: " if len(grasps) > 1 else "")
     if args.slice:
         from ..viz.slices import slice_picture
 

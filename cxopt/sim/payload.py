@@ -16,11 +16,11 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import GeometryError, ResultFileError
+from ..grasp import solid_fields
 from .convex import Decomposition, convex_pieces
 
-# number of size entries of each primitive shape and the MuJoCo geom type name
-PRIMITIVES = {"sphere": (1, "SPHERE"), "box": (3, "BOX"), "cylinder": (2, "CYLINDER"),
-              "capsule": (2, "CAPSULE"), "ellipsoid": (3, "ELLIPSOID")}
+# the MuJoCo geom type name of each primitive shape (its size entries: cxopt.grasp.SIZE_COUNTS)
+PRIMITIVES = {"sphere": "SPHERE", "box": "BOX", "cylinder": "CYLINDER", "capsule": "CAPSULE", "ellipsoid": "ELLIPSOID"}
 
 
 @dataclass
@@ -42,23 +42,6 @@ class PayloadGeometry:
     geoms: list[GeomSpec]
     excess: float = 0.0
     deviation: float = 0.0
-
-
-def _sizes(obj: dict, n: int, key: str, source) -> list[float]:
-    size = obj.get("size")
-    if not isinstance(size, list) or len(size) != n or not all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) and v > 0 for v in size):
-        raise ResultFileError(source, key, f"must be {n} positive numbers [m]")
-    return [float(v) for v in size]
-
-
-def _scale(obj: dict, key: str, source) -> np.ndarray:
-    s = obj.get("scale", 1.0)
-    s = [s] * 3 if isinstance(s, (int, float)) and not isinstance(s, bool) else s
-    if not isinstance(s, list) or len(s) != 3 or not all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) and v > 0 for v in s):
-        raise ResultFileError(source, key, "must be a positive number or 3 positive numbers")
-    return np.array(s, dtype=float)
 
 
 @lru_cache(maxsize=16)
@@ -88,31 +71,24 @@ def load_mesh(path: str | Path, scale: np.ndarray | float = 1.0, source=None, ke
 def payload_geometry(obj: dict, source=None, where: str = "") -> PayloadGeometry:
     """MuJoCo geoms of one grasp-file object (dict with ``shape``, ``size``, ``mass``, ...)."""
     shape = obj.get("shape")
-    mass = float(obj.get("mass", 0.0))
-    if not np.isfinite(mass) or mass <= 0:
-        raise ResultFileError(source, f"{where}mass", "must be a positive number [kg]")
+    if shape not in PRIMITIVES and shape not in ("polytope", "mesh"):
+        raise ResultFileError(source, f"{where}shape", f"unknown shape {shape!r}")
+    fields = solid_fields(obj, source, where)         # the grasp reader's check of size, vertices, mass
+    mass = float(obj["mass"])
     if shape in PRIMITIVES:
-        n, kind = PRIMITIVES[shape]
-        return PayloadGeometry([GeomSpec(kind, _sizes(obj, n, f"{where}size", source), mass=mass)])
+        return PayloadGeometry([GeomSpec(PRIMITIVES[shape], fields["size"], mass=mass)])
     if shape == "polytope":
-        V = np.asarray(obj.get("vertices", []), dtype=float)
-        if V.ndim != 2 or V.shape[1] != 3 or len(V) < 4 or not np.all(np.isfinite(V)):
-            raise ResultFileError(source, f"{where}vertices", "a polytope needs at least 4 vertices [[x, y, z], ...]")
-        if np.linalg.matrix_rank(V - V.mean(axis=0), tol=1e-9) < 3:
-            raise ResultFileError(source, f"{where}vertices", "the polytope's vertices are flat (no volume)")
-        return PayloadGeometry([GeomSpec("MESH", vertices=V, mass=mass)])
-    if shape == "mesh":
-        path = obj.get("mesh")
-        if not isinstance(path, str) or not Path(path).is_file():
-            raise ResultFileError(source, f"{where}mesh", f"mesh file not found: {path}")
-        try:
-            dec = _decompose(str(Path(path).resolve()), tuple(_scale(obj, f"{where}scale", source)))
-        except GeometryError as exc:     # e.g. not watertight: named as the grasp file's key
-            raise ResultFileError(source, f"{where}mesh", f"{path}: {exc.problem}") from None
-        if not dec.pieces:
-            raise ResultFileError(source, f"{where}mesh", f"{path}: the mesh encloses no volume")
-        total = sum(dec.volumes) or 1.0
-        geoms = [GeomSpec("MESH", vertices=v, mass=mass * max(vol, 1e-12 * total) / total)
-                 for v, vol in zip(dec.pieces, dec.volumes)]
-        return PayloadGeometry(geoms, excess=dec.excess, deviation=dec.deviation)
-    raise ResultFileError(source, f"{where}shape", f"unknown shape {shape!r}")
+        return PayloadGeometry([GeomSpec("MESH", vertices=fields["vertices"], mass=mass)])
+    path = obj["mesh"]
+    if not Path(path).is_file():
+        raise ResultFileError(source, f"{where}mesh", f"mesh file not found: {path}")
+    try:
+        dec = _decompose(str(Path(path).resolve()), tuple(fields["scale"]))
+    except GeometryError as exc:     # e.g. not watertight: named as the grasp file's key
+        raise ResultFileError(source, f"{where}mesh", f"{path}: {exc.problem}") from None
+    if not dec.pieces:
+        raise ResultFileError(source, f"{where}mesh", f"{path}: the mesh encloses no volume")
+    total = sum(dec.volumes) or 1.0
+    geoms = [GeomSpec("MESH", vertices=v, mass=mass * max(vol, 1e-12 * total) / total)
+             for v, vol in zip(dec.pieces, dec.volumes)]
+    return PayloadGeometry(geoms, excess=dec.excess, deviation=dec.deviation)

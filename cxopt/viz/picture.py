@@ -42,6 +42,8 @@ def grasp_picture(grasps: list[Grasp], indices: list[int], out: str | Path, rend
     renderer used (``"mujoco"`` or ``"matplotlib"``)."""
     if renderer not in RENDERERS:
         raise InputError(source, "--renderer", f"must be one of {', '.join(RENDERERS)}")
+    if view is not None and not all(math.isfinite(a) for a in view):
+        raise InputError(source, "--view", f"azimuth and elevation must be finite numbers [deg], got {view[0]:g} {view[1]:g}")
     plt = import_pyplot()
     n = len(indices)
     cols = min(n, 3) if n > 1 else 1

@@ -14,7 +14,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import ResultFileError
-from ..grasp import Grasp
+from ..grasp import SIZE_COUNTS, Grasp, solid_fields
 from . import meshes
 
 HAND_RGBA = (0.62, 0.66, 0.74, 1.0)
@@ -82,30 +82,29 @@ def rotation(quaternion) -> np.ndarray:
 
 def payload_mesh(obj: dict, source=None, where: str = "") -> meshes.Mesh:
     """The mesh of one grasp-file object in its own frame."""
-    shape, size = obj["shape"], obj.get("size", [])
-    try:
-        if shape == "sphere":
-            return meshes.sphere(size[0])
-        if shape == "box":
-            return meshes.box(size[:3])
-        if shape == "cylinder":
-            return meshes.cylinder(size[0], size[1])
-        if shape == "capsule":
-            return meshes.capsule(size[0], size[1])
-        if shape == "ellipsoid":
-            return meshes.ellipsoid(size[:3])
-    except (IndexError, TypeError):
-        raise ResultFileError(source, f"{where}size", f"wrong size for a {shape}") from None
+    shape = obj.get("shape")
+    if shape not in SIZE_COUNTS and shape not in ("polytope", "mesh"):
+        raise ResultFileError(source, f"{where}shape", f"unknown shape {shape!r}")
+    fields = solid_fields(obj, source, where, with_mass=False)   # the grasp reader's check
+    size = fields["size"]
+    if shape == "sphere":
+        return meshes.sphere(size[0])
+    if shape == "box":
+        return meshes.box(size)
+    if shape == "cylinder":
+        return meshes.cylinder(size[0], size[1])
+    if shape == "capsule":
+        return meshes.capsule(size[0], size[1])
+    if shape == "ellipsoid":
+        return meshes.ellipsoid(size)
     if shape == "polytope":
-        return meshes.convex_hull(np.asarray(obj.get("vertices", []), float).reshape(-1, 3))
-    if shape == "mesh":
-        from ..sim.payload import _scale, load_mesh
+        return meshes.convex_hull(fields["vertices"])
+    from ..sim.payload import load_mesh
 
-        path = obj.get("mesh")
-        if not isinstance(path, str) or not Path(path).is_file():
-            raise ResultFileError(source, f"{where}mesh", f"mesh file not found: {path}")
-        return load_mesh(path, _scale(obj, f"{where}scale", source), source, f"{where}mesh")
-    raise ResultFileError(source, f"{where}shape", f"unknown shape {shape!r}")
+    path = obj["mesh"]
+    if not Path(path).is_file():
+        raise ResultFileError(source, f"{where}mesh", f"mesh file not found: {path}")
+    return load_mesh(path, fields["scale"], source, f"{where}mesh")
 
 
 def grasp_scene(grasp: Grasp, source=None) -> Scene:
