@@ -330,6 +330,33 @@ def test_params_overrides():
             params_with(bad)
 
 
+@pytest.mark.parametrize("item", ["timestep=0", "timestep=0.1", "noslip_iterations=99999999999999999999",
+                                  "noslip_iterations=-1", "force_time=0", "impratio=0", "hand_solimp=5,9,0",
+                                  "hand_solimp=0.9,0.5,0.001", "hand_solimp=0.5,0.99,0", "hand_solref=0,1",
+                                  "condim=2", "kp=0", "settle_time=-1", "squeeze_time=1e9", "kv=inf", "max_rotation_deg=0"])
+def test_params_out_of_range_name_the_key(item):
+    """Each field within its range (HoldParams' docstring): one clear error naming it, not a
+    ZeroDivisionError, a MuJoCo TypeError or a silently meaningless test."""
+    key = item.partition("=")[0]
+    with pytest.raises(InputError) as err:
+        params_with([item])
+    assert err.value.key == key and err.value.path == "--set"
+
+
+def test_the_default_params_are_in_range():
+    from cxopt.sim.params import check_params
+
+    assert check_params(HoldParams()) == HoldParams()
+    p = params_with(["timestep=0.002", "noslip_iterations=0", "hand_solimp=0.9,0.95,0.001", "squeeze_time=0"])
+    assert p.timestep == 0.002 and p.noslip_iterations == 0 and p.hand_solimp == (0.9, 0.95, 0.001)
+
+
+def test_validate_cli_bad_set_is_one_line_exit_2(good, tmp_path, run_cli):
+    path = write_grasps(tmp_path / "g.jsonl", [good])
+    code, out, err = run_cli("validate", path, "--set", "timestep=0")
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1 and "--set: timestep:" in err
+
+
 def test_summary_rates():
     recs = [{"instance": "a", "verified": True, "passed": True, "status": "held", "wall_time": 1.0},
             {"instance": "a", "verified": False, "passed": False, "status": "dropped", "wall_time": 1.0},
@@ -406,8 +433,14 @@ def test_validate_skips_task_errors_of_a_batch_file(good, tmp_path, run_cli):
     assert f["skipped"] == {"task_errors": 1, "superseded": 1}
     assert f["summary"]["total"]["grasps"] == 2 and "dropped" not in f["summary"]["total"]["statuses"]
     assert "grasp 1 " not in err and "grasp 2 " not in err
-    code, out, _ = run_cli("validate", path, "--index", "1", "--quiet")
-    assert code == 0 and "(1 task error skipped)" in out.splitlines()[0]
+    code, out, err = run_cli("validate", path, "--index", "1", "--quiet")   # as cxopt show: no grasp there
+    assert code == 2 and out == "" and err.strip().splitlines() == [
+        f"cxopt validate: error: {path}: no grasp left to test (1 task error skipped)"]
+    errors_only = tmp_path / "errors.jsonl"
+    errors_only.write_text("".join(json.dumps(d) + "\n" for d in lines[1:3]))
+    code, out, err = run_cli("validate", errors_only, "--quiet")
+    assert code == 2 and out == "" and err.strip().splitlines() == [
+        f"cxopt validate: error: {errors_only}: no grasp left to test (2 task errors skipped)"]
 
 
 def test_show_and_trace_refuse_what_is_no_grasp(good, tmp_path, run_cli, capsys):
@@ -472,6 +505,28 @@ def test_hold_stats_of_a_validate_file(good, allegro, tmp_path, run_cli, capsys)
         assert stats_main([str(bad)]) == 2
         err = capsys.readouterr().err
         assert len(err.strip().splitlines()) == 1 and str(bad) in err
+    good_doc = json.loads((tmp_path / "v.json").read_text())
+    for n, (mutate, key) in enumerate([
+            (lambda d: d["files"][0].update(records=5), "files[0].records"),
+            (lambda d: d["files"][0]["records"][1].update(directions={"+x": 5}), "files[0].records[1].directions.+x"),
+            (lambda d: d["files"][0]["records"][1].update(directions=[1]), "files[0].records[1].directions"),
+            (lambda d: d["files"][0]["records"][0].update(penetration="deep"), "files[0].records[0].penetration")]):
+        doc = copy.deepcopy(good_doc)
+        mutate(doc)
+        bad = tmp_path / f"bad{n}.json"
+        bad.write_text(json.dumps(doc))
+        assert stats_main([str(bad)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and f"{bad}: {key}:" in err[0]
+    (tmp_path / "bin.json").write_bytes(b'{"files": "\xff"}')
+    assert stats_main([str(tmp_path / "bin.json")]) == 2
+    assert "not a text file" in capsys.readouterr().err
+    null_q = copy.deepcopy(strong)
+    null_q.quality = {**strong.quality, "value": None}
+    write_grasps(tmp_path / "g.jsonl", [null_q, weak])
+    assert stats_main([str(tmp_path / "v.json")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "grasp 0: quality.value: missing or null" in err[0]
 
 
 def test_validate_cli_errors(good, tmp_path, run_cli):

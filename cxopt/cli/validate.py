@@ -75,6 +75,8 @@ def run(args) -> int:
         skipped = {name: sum(skip.get(i) == why for i in indices)
                    for name, why in (("task_errors", TASK_ERROR), ("superseded", SUPERSEDED))}
         indices = [i for i in indices if i not in skip]
+        if not indices:                 # as cxopt show: a file of task errors only has nothing to test
+            raise InputError(path, "", f"no grasp left to test ({_skipped_text(skipped)})")
         if args.verified_only:
             indices = [i for i in indices if grasps[i].verified]
         for i in indices:               # what needs the URDF, before the first simulation

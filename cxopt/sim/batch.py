@@ -9,7 +9,7 @@ from dataclasses import fields
 from ..errors import InputError
 from ..grasp import Grasp
 from .hold import hold_test
-from .params import HoldParams
+from .params import HoldParams, check_params
 from .squeeze import SQUEEZE_KINDS
 
 STRING_CHOICES = {"squeeze": (*SQUEEZE_KINDS, "file")}   # the HoldParams fields that take a name
@@ -74,7 +74,8 @@ def summarize(records: list[dict]) -> dict:
 def params_with(overrides: list[str], source: str = "--set") -> HoldParams:
     """:class:`HoldParams` with ``KEY=VALUE`` overrides (numbers, true/false for flags,
     comma-separated numbers for the contact softness, e.g. ``hand_solref=0.01,1``, a name for
-    ``squeeze``: ``balanced`` or ``normals``)."""
+    ``squeeze``: ``balanced`` or ``normals``), each within its range (:func:`check_params`);
+    :class:`InputError` (``source``, the key) otherwise."""
     kinds = {f.name: f.type for f in fields(HoldParams)}
     defaults = HoldParams()
     values = {}
@@ -105,7 +106,4 @@ def params_with(overrides: list[str], source: str = "--set") -> HoldParams:
                 values[key] = float(text)
         except ValueError:
             raise InputError(source, key, f"bad value {text!r}") from None
-        numbers = values[key] if isinstance(values[key], tuple) else (values[key],)
-        if not isinstance(values[key], bool) and not all(math.isfinite(v) and v >= 0 for v in numbers):
-            raise InputError(source, key, "must be a finite number >= 0")
-    return HoldParams(**values)
+    return check_params(HoldParams(**values), source)

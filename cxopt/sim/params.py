@@ -9,12 +9,21 @@ servos), and no joint has dry friction.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+import math
+from dataclasses import asdict, dataclass, fields
 
 
 @dataclass(frozen=True)
 class HoldParams:
     """Parameters of :func:`cxopt.sim.hold.hold_test` (SI units: m, s, kg, N, rad).
+
+    Valid ranges (:data:`RANGES`, checked by :func:`check_params`, e.g. for ``cxopt validate
+    --set``): ``timestep`` in [1e-6, 0.01] s; ``impratio`` in (0, 1e6]; ``noslip_iterations``
+    an integer in [0, 1000]; ``hand_solref`` (time constant [s], damping ratio) both > 0;
+    ``hand_solimp`` (dmin, dmax, width [m]) with 0 < dmin <= dmax <= 0.9999 and width > 0;
+    ``condim`` one of 1, 3, 4, 6; ``kp`` > 0; ``force_time`` in (0, 60] s; ``squeeze_time``,
+    ``settle_time`` in [0, 60] s; ``max_displacement``, ``max_rotation_deg`` > 0 (the
+    rotation at most 180°); every other number finite and >= 0.
 
     Simulation
         timestep: MuJoCo step [s]; integrator ``implicitfast``, elliptic friction cones.
@@ -99,3 +108,51 @@ DIRECTIONS: dict[str, tuple[float, float, float]] = {
     "+z": (0.0, 0.0, 1.0), "-z": (0.0, 0.0, -1.0),
 }
 """The six external-force directions, in the hand root frame."""
+
+
+# the valid range of each numeric field: (low, high, low excluded); a tuple field: one per entry
+_POS = (0.0, math.inf, True)
+_NONNEG = (0.0, math.inf, False)
+_TIME = (0.0, 60.0, False)
+RANGES: dict[str, tuple | list[tuple]] = {
+    "timestep": (1e-6, 0.01, False), "impratio": (0.0, 1e6, True), "noslip_iterations": (0, 1000, False),
+    "hand_solref": [_POS, _POS],
+    "hand_solimp": [(0.0, 0.9999, True), (0.0, 0.9999, True), _POS],   # MuJoCo's dmin, dmax: below 1
+    "kp": _POS, "force_time": (0.0, 60.0, True), "squeeze_time": _TIME, "settle_time": _TIME,
+    "max_displacement": _POS, "max_rotation_deg": (0.0, 180.0, True),
+}
+CONDIMS = (1, 3, 4, 6)   # MuJoCo's contact dimensions
+
+
+def _range_problem(value, low: float, high: float, open_low: bool) -> str | None:
+    """What is wrong with ``value`` for the range [low, high] (low excluded if ``open_low``)."""
+    if not math.isfinite(value) or value < low or (open_low and value == low) or value > high:
+        return (f"must be {'>' if open_low else '>='} {low:g}" + (f" and <= {high:g}" if high < math.inf else "")
+                + f", got {value:g}")
+    return None
+
+
+def check_params(params: HoldParams, source: str = "--set") -> HoldParams:
+    """``params`` if every field is in its range (:data:`RANGES`, :data:`CONDIMS`, else finite
+    and >= 0); :class:`~cxopt.errors.InputError` (``source``, the field, what is wrong) otherwise."""
+    from ..errors import InputError
+
+    for f in fields(params):
+        value = getattr(params, f.name)
+        if isinstance(value, (bool, str)):
+            continue
+        if f.name == "condim":
+            if value not in CONDIMS:
+                raise InputError(source, f.name, f"must be one of {', '.join(map(str, CONDIMS))}, got {value}")
+            continue
+        rng = RANGES.get(f.name, _NONNEG)
+        entries = value if isinstance(value, tuple) else (value,)
+        for k, (v, r) in enumerate(zip(entries, rng if isinstance(rng, list) else [rng])):
+            problem = _range_problem(v, *r)
+            if problem:
+                what = f" (entry {k + 1} of {len(entries)})" if isinstance(value, tuple) else ""
+                raise InputError(source, f.name, problem + what)
+    dmin, dmax, _ = params.hand_solimp
+    if dmin > dmax:
+        raise InputError(source, "hand_solimp", f"dmin {dmin:g} must be <= dmax {dmax:g}")
+    return params

@@ -50,37 +50,72 @@ class HoldStats:
         return qs[0][0], qs[-1][0], sum(not h for _, h in qs)
 
 
-def hold_stats(validate_file: str | Path) -> HoldStats:
-    """:class:`HoldStats` of a ``cxopt validate --out`` file; :class:`ResultFileError` on bad input."""
-    path = Path(validate_file)
+def _validate_doc(path: Path) -> list:
+    """The ``files`` list of a validate file, each entry a dict with ``file`` (a string) and
+    ``records`` (a list); ResultFileError otherwise."""
     if not path.is_file():
         raise ResultFileError(path, "", "file not found")
     try:
-        doc = json.loads(path.read_text())
-        files = doc["files"]
-    except (OSError, json.JSONDecodeError, KeyError, TypeError) as exc:
-        raise ResultFileError(path, "files", f"not a cxopt validate file ({exc.__class__.__name__})") from None
-    out = HoldStats()
+        doc = json.loads(path.read_bytes().decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise ResultFileError(path, "", f"not a text file (byte {exc.start} is not UTF-8)") from None
+    except json.JSONDecodeError as exc:
+        raise ResultFileError(path, f"line {exc.lineno}", f"not valid JSON ({exc.msg})") from None
+    except OSError as exc:
+        raise ResultFileError(path, "", f"cannot read ({exc.strerror or exc})") from None
+    files = doc.get("files") if isinstance(doc, dict) else None
+    if not isinstance(files, list):
+        raise ResultFileError(path, "files", "not a cxopt validate file (needs a list 'files')")
     for n, entry in enumerate(files):
+        if not isinstance(entry, dict) or not isinstance(entry.get("file"), str):
+            raise ResultFileError(path, f"files[{n}]", "needs 'file' (a path) and 'records' (a list)")
+        if not isinstance(entry.get("records"), list):
+            raise ResultFileError(path, f"files[{n}].records", f"must be a list, got {type(entry.get('records')).__name__}")
+    return files
+
+
+def _record(r, n_grasps: int, named: str, path: Path, where: str) -> dict:
+    """One hold record, checked for what :func:`hold_stats` reads: ``index`` a grasp of the
+    file (0 to ``n_grasps`` - 1), ``passed`` a boolean, ``directions`` (null or a dict of
+    push -> {``passed``: boolean}) and ``penetration`` (null or a number [m])."""
+    i = r.get("index") if isinstance(r, dict) else None
+    if not isinstance(i, int) or isinstance(i, bool) or not 0 <= i < n_grasps:
+        raise ResultFileError(path, where, f"index {i!r} is not a grasp of {named}")
+    if not isinstance(r.get("passed"), bool):
+        raise ResultFileError(path, f"{where}.passed", "missing (true or false)")
+    directions = r.get("directions") or {}
+    if not isinstance(directions, dict):
+        raise ResultFileError(path, f"{where}.directions", f"must be an object (push -> result), got {type(directions).__name__}")
+    for d, x in directions.items():
+        if not isinstance(x, dict) or not isinstance(x.get("passed"), bool):
+            raise ResultFileError(path, f"{where}.directions.{d}", "must be an object with 'passed' (true or false)")
+    pen = r.get("penetration")
+    if pen is not None and (not isinstance(pen, (int, float)) or isinstance(pen, bool) or not np.isfinite(pen)):
+        raise ResultFileError(path, f"{where}.penetration", f"must be a number [m] or null, got {pen!r}")
+    return r
+
+
+def hold_stats(validate_file: str | Path) -> HoldStats:
+    """:class:`HoldStats` of a ``cxopt validate --out`` file; :class:`ResultFileError` on bad input."""
+    path = Path(validate_file)
+    out = HoldStats()
+    for n, entry in enumerate(_validate_doc(path)):
         where = f"files[{n}]"
-        try:
-            named, records = Path(entry["file"]), entry["records"]
-        except (KeyError, TypeError):
-            raise ResultFileError(path, where, "needs 'file' and 'records'") from None
+        named = Path(entry["file"])
         # as cxopt validate was given it: from where it ran, else from the validate file's folder
-        grasps = read_grasps(named if named.is_absolute() or named.is_file() else path.parent / named)
+        grasp_file = named if named.is_absolute() or named.is_file() else path.parent / named
+        grasps = read_grasps(grasp_file)       # its quality.value and max_penetration: numbers or null
         best: dict[str, tuple[float, bool]] = {}
-        for k, r in enumerate(records):
-            i = r.get("index") if isinstance(r, dict) else None
-            if not isinstance(i, int) or not 0 <= i < len(grasps):
-                raise ResultFileError(path, f"{where}.records[{k}]", f"index {i!r} is not a grasp of {entry['file']}")
-            if not isinstance(r.get("passed"), bool):
-                raise ResultFileError(path, f"{where}.records[{k}].passed", "missing (true or false)")
-            g = grasps[i]
-            q = float(g.quality.get("value", np.nan))
+        for k, r in enumerate(entry["records"]):
+            r = _record(r, len(grasps), entry["file"], path, f"{where}.records[{k}]")
+            g = grasps[r["index"]]
+            if g.quality.get("value") is None:
+                raise ResultFileError(grasp_file, f"grasp {r['index']}: quality.value",
+                                      "missing or null: a tested grasp needs its Q")
+            q = float(g.quality["value"])
             (out.q_held if r["passed"] else out.q_dropped).append(q)
             if q > best.get(g.instance, (-np.inf, False))[0]:
-                best[g.instance] = (q, bool(r["passed"]))
+                best[g.instance] = (q, r["passed"])
             if not r["passed"]:
                 out.failing.update(d for d, x in (r.get("directions") or {}).items() if not x["passed"])
             depth = g.verification.get("max_penetration")
