@@ -7,6 +7,7 @@ documented in ``instances/README.md``; :func:`load_instance` checks every key.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -30,6 +31,11 @@ SHAPE_KEYS = {
     "mesh": ("file", "scale"), "plane": ("normal", "offset"),
 }
 PAYLOAD_SHAPES = tuple(k for k in SHAPE_KEYS if k != "plane")
+# an instance's name names files (``cxopt grid``'s default --out, ``cxopt compare``'s outputs): no
+# folder separators, no leading dot ("..", hidden files), nothing a shell would need to quote
+SAFE_NAME = re.compile(r"[A-Za-z0-9_\-][A-Za-z0-9_.\-]*")
+MAX_FRICTION = 10.0                     # μ above this is no Coulomb coefficient (rubber on rubber is ~1-2)
+MAX_FRICTION_EDGES = 64                 # the cone's edges: 8 is the default, 64 already ~0.1% of its area
 
 
 @dataclass(frozen=True)
@@ -168,20 +174,35 @@ def load_instance(name_or_path: str | Path) -> Instance:
               "thresholds")
     hand = _read_hand(top, path)
     free, q = _read_joints(top, hand)
-    payloads = tuple(_read_payload(t, path) for t in top.tables("payloads"))
+    name = top.str("name", path.stem)
+    if not SAFE_NAME.fullmatch(name):
+        top.fail("name", f"must be letters, digits, _, - and . (not starting with .), got {name!r}"
+                         + ("" if top.has("name") else " (the file's stem)"))
+    payloads = tuple(_read_payload(t, path, i) for i, t in enumerate(top.tables("payloads")))
     if not payloads:
         top.fail("payloads", "at least one [[payloads]] table is needed")
     names = [p.name for p in payloads]
     if len(set(names)) != len(names):
         top.fail("payloads", f"payload names must be distinct, got {names}")
-    obstacles = tuple(_read_obstacle(t, path, names) for t in top.tables("obstacles"))
+    obstacle_tables = top.tables("obstacles")
+    obstacles = tuple(_read_obstacle(t, path, names, i) for i, t in enumerate(obstacle_tables))
+    seen: dict[str, int] = {}
+    for i, (t, o) in enumerate(zip(obstacle_tables, obstacles)):
+        if o.name in names:
+            t.fail("name", f"{o.name!r} is a payload's name too: obstacle and payload names must be distinct")
+        if o.name in seen:
+            t.fail("name", f"{o.name!r} is obstacles[{seen[o.name]}]'s name too: obstacle names must be distinct")
+        seen[o.name] = i
     contact = top.table("contact", {})
     contact.allow("friction")
     quality = top.table("quality", {})
     quality.allow("measure", "friction_edges", "torque_scale")
     edges = quality.num("friction_edges", 8, positive=True)
-    if edges != int(edges) or edges < 3:
-        quality.fail("friction_edges", f"must be a whole number >= 3, got {edges}")
+    if edges != int(edges) or not 3 <= edges <= MAX_FRICTION_EDGES:
+        quality.fail("friction_edges", f"must be a whole number from 3 to {MAX_FRICTION_EDGES}, got {edges:g}")
+    friction = contact.num("friction", 0.5, positive=True)
+    if friction > MAX_FRICTION:
+        contact.fail("friction", f"must be at most {MAX_FRICTION:g} (a Coulomb coefficient), got {friction:g}")
     th = top.table("thresholds", {})
     th.allow("singularity_min", "self_margin", "contact_tolerance", "penetration_tolerance", "q_min")
     d = Thresholds()
@@ -192,9 +213,9 @@ def load_instance(name_or_path: str | Path) -> Instance:
         penetration_tolerance=th.num("penetration_tolerance", d.penetration_tolerance, positive=True),
         q_min=th.num("q_min", d.q_min, nonnegative=True))
     return Instance(
-        name=top.str("name", path.stem), path=path.resolve(), description=top.str("description", ""),
+        name=name, path=path.resolve(), description=top.str("description", ""),
         hand=hand, free_joints=tuple(free), q_nominal=q, payloads=payloads, obstacles=obstacles,
-        friction=contact.num("friction", 0.5, positive=True),
+        friction=friction,
         quality_measure=quality.str("measure", "q1", choices=QUALITY_MEASURES),
         friction_edges=int(edges),
         torque_scale=quality.num("torque_scale", positive=True) if quality.has("torque_scale") else None,
@@ -266,7 +287,7 @@ def _orientation(t: Table) -> np.ndarray:
     return q / norm
 
 
-def _read_payload(t: Table, path: Path) -> Payload:
+def _read_payload(t: Table, path: Path, index: int) -> Payload:
     kind = t.str("shape", choices=PAYLOAD_SHAPES)
     t.allow("name", "shape", "mass", "position", "quaternion", "rpy", "free", "position_lower",
             "position_upper", *SHAPE_KEYS[kind])
@@ -281,27 +302,38 @@ def _read_payload(t: Table, path: Path) -> Payload:
         t.fail("free", "a sphere's orientation never matters: free only x, y, z")
     free_pos = tuple(c in free for c in "xyz")
     position = np.array(t.vec("position", 3))
+    if not any(free_pos):
+        for k in ("position_lower", "position_upper"):
+            if t.has(k):
+                t.fail(k, "no position component is free (free has none of x, y, z): drop it or free one")
     lower = np.array(t.vec("position_lower", 3)) if any(free_pos) else position.copy()
     upper = np.array(t.vec("position_upper", 3)) if any(free_pos) else position.copy()
     for i, c in enumerate("xyz"):
+        if lower[i] > upper[i]:                  # a frozen component's bounds too: a typo either way
+            t.fail("position_lower", f"{c}: lower {lower[i]} > upper {upper[i]}")
         if not free_pos[i]:
             lower[i] = upper[i] = position[i]
-        elif lower[i] > upper[i]:
-            t.fail("position_lower", f"{c}: lower {lower[i]} > upper {upper[i]}")
         elif not lower[i] <= position[i] <= upper[i]:
             t.fail("position", f"{c} = {position[i]} is outside [{lower[i]}, {upper[i]}]")
-    return Payload(name=t.str("name", f"payload{t.prefix[-2]}"), shape=shape,
+    name = t.str("name", f"payload{index}")
+    if not name.strip() or name == "hand":
+        t.fail("name", f"must not be {name!r} (an obstacle's frame = \"hand\" is the hand's root)"
+               if name == "hand" else "must not be empty")
+    return Payload(name=name, shape=shape,
                    mass=t.num("mass", 0.1, positive=True), position=position, quaternion=_orientation(t),
                    free_position=free_pos, free_rotation="rotation" in free,
                    position_lower=lower, position_upper=upper)
 
 
-def _read_obstacle(t: Table, path: Path, payload_names: list[str]) -> Obstacle:
+def _read_obstacle(t: Table, path: Path, payload_names: list[str], index: int) -> Obstacle:
     kind = t.str("shape", choices=tuple(SHAPE_KEYS))
     t.allow("name", "shape", "frame", "position", "quaternion", "rpy", *SHAPE_KEYS[kind])
     frame = t.str("frame", payload_names[0])
     if frame != "hand" and frame not in payload_names:
         t.fail("frame", f"must be 'hand' or a payload name ({', '.join(payload_names)}), got {frame!r}")
     pose = Pose(np.array(t.vec("position", 3, [0.0, 0.0, 0.0])), _orientation(t))
-    return Obstacle(name=t.str("name", f"obstacle{t.prefix[-2]}"), shape=_shape(t, path, kind),
+    name = t.str("name", f"obstacle{index}")
+    if not name.strip():
+        t.fail("name", "must not be empty")
+    return Obstacle(name=name, shape=_shape(t, path, kind),
                     frame=frame, pose=pose)

@@ -43,6 +43,7 @@ def test_paper_dimensions():
     assert load_instance("allegro_two_spheres").cx_dim == 22
 
 
+PLANE = '[[obstacles]]\nshape = "plane"\nnormal = [0, 0, 1]\noffset = -0.1\n'
 BASE = """
 name = "t"
 hand = "allegro"
@@ -85,6 +86,27 @@ def test_base_is_valid(write_toml):
     (lambda s: s.replace("[joints]", "[joints]\nvalues = { \"joint_1.0\" = 500.0 }"), "joints.values.joint_1.0"),
     (lambda s: s + '[[obstacles]]\nshape = "plane"\nnormal = [0, 0, 1]\noffset = 0\nframe = "cup"\n',
      "obstacles[0].frame"),
+    # out of range: solve's OverflowError (μ = 1e300), grid's 7 GiB cone (10⁹ edges)
+    (lambda s: s + "[contact]\nfriction = 1e300\n", "contact.friction"),
+    (lambda s: s + "[contact]\nfriction = 10.5\n", "contact.friction"),
+    (lambda s: s + "[quality]\nfriction_edges = 1000000000\n", "quality.friction_edges"),
+    (lambda s: s + "[quality]\nfriction_edges = 65\n", "quality.friction_edges"),
+    # names that would write files outside --out (cxopt grid, cxopt compare)
+    (lambda s: s.replace('name = "t"', 'name = "../../escaped"'), "name"),
+    (lambda s: s.replace('name = "t"', 'name = "sub/evil"'), "name"),
+    (lambda s: s.replace('name = "t"', 'name = ".hidden"'), "name"),
+    (lambda s: s.replace('name = "t"', 'name = ""'), "name"),
+    # bounds with nothing freed, lower > upper on a frozen component
+    (lambda s: s + "position_lower = [0, 0, 0]\n", "payloads[0].position_lower"),
+    (lambda s: s + "position_upper = [0.1, 0.1, 0.1]\n", "payloads[0].position_upper"),
+    (lambda s: s + 'free = ["x"]\nposition_lower = [0.0, 0.1, 0]\nposition_upper = [0.1, 0.0, 0.1]\n',
+     "payloads[0].position_lower"),
+    # payload and obstacle names
+    (lambda s: s.replace('name = "ball"', 'name = ""'), "payloads[0].name"),
+    (lambda s: s.replace('name = "ball"', 'name = "hand"'), "payloads[0].name"),
+    (lambda s: s + PLANE + 'name = "ball"\n', "obstacles[0].name"),
+    (lambda s: s + PLANE + 'name = "wall"\n' + PLANE + 'name = "wall"\n', "obstacles[1].name"),
+    (lambda s: s + PLANE + 'name = ""\n', "obstacles[0].name"),
 ])
 def test_instance_errors_name_the_key(write_toml, edit, key):
     path = write_toml(edit(BASE))
@@ -135,7 +157,8 @@ def test_ycb_instance_centres_the_mesh(tmp_path):
     assert np.allclose(shape.vertices.max(axis=0), [0.02, 0.015, 0.01])
     odd = src / 'a "quoted" \\ name.obj'  # quotes and a backslash stay escaped in the TOML
     trimesh.creation.box(extents=[0.04, 0.03, 0.02]).export(odd)
-    assert load_instance(ycb_instance(odd, tmp_path / "out")).name == 'allegro_ycb_a "quoted" \\ name'
+    odd_inst = load_instance(ycb_instance(odd, tmp_path / "out"))   # the instance's name names files: made safe
+    assert (odd_inst.name, odd_inst.payloads[0].name) == ("allegro_ycb_a__quoted____name", 'a "quoted" \\ name')
     assert main(["--dir", str(src), "--out", str(tmp_path / "x.md"), "nope"]) == 2
 
 
@@ -264,3 +287,17 @@ def test_an_instance_by_relative_path_finds_its_relative_mesh(monkeypatch):
     monkeypatch.chdir(root)
     inst = load_instance("instances/allegro_mesh.toml")
     assert Path(inst.payloads[0].shape.to_dict()["mesh"]) == root / "instances" / "meshes" / "peanut.obj"
+
+
+def test_default_payload_and_obstacle_names_count_past_nine(write_toml):
+    extra = "".join(f'[[payloads]]\nshape = "sphere"\nradius = 0.005\nposition = [0.05, {0.02 * k - 0.1:.2f}, 0.3]\n'
+                    for k in range(11))
+    inst = load_instance(write_toml(BASE + extra + PLANE * 11))
+    assert [p.name for p in inst.payloads] == ["ball"] + [f"payload{k}" for k in range(1, 12)]
+    assert [o.name for o in inst.obstacles] == [f"obstacle{k}" for k in range(11)]
+
+
+def test_a_safe_name_and_the_documented_friction_range_load(write_toml):
+    inst = load_instance(write_toml(BASE.replace('name = "t"', 'name = "a-b_c.2"')
+                                    + "[contact]\nfriction = 10\n[quality]\nfriction_edges = 64\n"))
+    assert (inst.name, inst.friction, inst.friction_edges) == ("a-b_c.2", 10.0, 64)

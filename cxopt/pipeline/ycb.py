@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -67,8 +68,9 @@ def ycb_instance(obj: Path, out_dir: Path) -> Path:
     mesh.export(centred)
     path = out_dir / f"allegro_ycb_{name}.toml"
     q = json.dumps  # a JSON string is a TOML basic string: quotes and backslashes stay escaped
-    path.write_text(INSTANCE.format(
-        instance=q(f"allegro_ycb_{name}"), name=q(name), mesh=q(centred.resolve().as_posix()),
+    safe = re.sub(r"[^A-Za-z0-9_.-]", "_", name)   # an instance's name names files (cxopt.instance.SAFE_NAME);
+    path.write_text(INSTANCE.format(              # the payload's keeps the object's
+        instance=q(f"allegro_ycb_{safe}"), name=q(name), mesh=q(centred.resolve().as_posix()),
         description=q(f"Allegro right hand, 16 joints free, YCB {name} (centred mesh) pose free (22-D)")))
     return path
 
