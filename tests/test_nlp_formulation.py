@@ -37,6 +37,19 @@ def test_shipped_formulations_load_and_have_their_page():
     ('[ipopt_retry]\nsb = "no"\n', "ipopt_retry.sb"),
     ('[ipopt_retry]\nmu_init = [1]\n', "ipopt_retry.mu_init"),
     ('colour = "red"\n', "colour"),
+    # out of the documented ranges: 116 TiB of samples, an empty sphere set, a sphere set for hours
+    ('[smoothing]\nprune_samples = 1e12\n', "smoothing.prune_samples"),
+    ('[smoothing]\nprune_samples = 0\n', "smoothing.prune_samples"),
+    ('[smoothing]\nprune_samples = 10.5\n', "smoothing.prune_samples"),
+    ('[smoothing]\nsphere_error = 10.0\n', "smoothing.sphere_error"),
+    ('[smoothing]\nsphere_error = 1e-4\n', "smoothing.sphere_error"),
+    ('[smoothing]\nsphere_fine = 1e-9\n', "smoothing.sphere_fine"),
+    ('[smoothing]\nsphere_fine = 0.05\n', "smoothing.sphere_fine"),
+    ('[smoothing]\nsoftmin = 0.5\n', "smoothing.softmin"),
+    ('[smoothing]\ncontact_point_softmin = 0.02\n', "smoothing.contact_point_softmin"),
+    # a linear solver Ipopt knows but cannot load here: every solve Invalid_Option
+    ('[ipopt]\nlinear_solver = "ma57"\n', "ipopt.linear_solver"),
+    ('[ipopt_retry]\nlinear_solver = "pardiso"\n', "ipopt_retry.linear_solver"),
 ])
 def test_bad_files_name_file_and_key(tmp_path, text, key):
     path = tmp_path / "bad.toml"
@@ -157,3 +170,20 @@ def test_a_bad_option_given_in_code_is_a_formulation_error_where_the_solver_is_m
     with pytest.raises(FormulationError) as err:
         build_nlp(inst, form, jit=False, cache=False)
     assert err.value.key == "ipopt.mu_strategy" and str(form.path) in str(err.value)
+
+
+def test_the_ends_of_the_smoothing_ranges_and_the_loadable_linear_solvers_load(tmp_path):
+    path = tmp_path / "ok.toml"
+    path.write_text("[smoothing]\nprune_samples = 100000\nsphere_error = 0.001\nsphere_fine = 0.0001\n"
+                    "softmin = 0.01\ncontact_point_softmin = 0\n[ipopt]\nlinear_solver = \"spral\"\n"
+                    "[ipopt_retry]\nlinear_solver = \"mumps\"\n")
+    f = load_formulation(path)
+    assert (f.smoothing.prune_samples, f.ipopt["linear_solver"]) == (100000, "spral")
+
+
+def test_an_iteration_count_ipopt_never_ran_is_zero():
+    from cxopt.nlp.solve import iterations_of
+
+    assert iterations_of({"return_status": "Invalid_Option", "iter_count": -855376272}) == 0
+    assert iterations_of({"return_status": "Solve_Succeeded", "iter_count": -3}) == 0
+    assert iterations_of({"return_status": "Solve_Succeeded", "iter_count": 12}) == 12

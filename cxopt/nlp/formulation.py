@@ -24,6 +24,17 @@ SET_MODES = ("hard", "penalty", "off")
 SINGULARITY_MODES = ("hard", "barrier", "off")
 QUALITY_MODES = ("objective", "constraint", "off")
 HESSIANS = ("exact", "limited-memory")
+# the linear solvers CasADi's Ipopt here loads: Ipopt accepts the name of any (HSL's ma27/ma57/…,
+# pardiso) but without its library every solve ends Invalid_Option (pardiso: a crash)
+LINEAR_SOLVERS = ("mumps", "spral")
+# [smoothing] ranges [m] (and counts): beyond them the sphere sets, the pruning samples or the soft
+# minima take hours or all the memory, or degenerate (a sphere-set target above a link's size)
+SMOOTHING_RANGES = {
+    "softmin": (0.0, 0.01), "contact_point_softmin": (0.0, 0.01),
+    "sphere_error": (1e-3, 0.02), "sphere_fine": (1e-4, 0.02),     # a box's two-sided set at 0.5 mm
+    # takes minutes (Utah-MIT palm), at 0.1 mm hours; a capsule's inscribed one at 0.1 mm seconds
+    "prune_samples": (1, 100_000),
+}
 
 
 @dataclass(frozen=True)
@@ -56,6 +67,7 @@ class Smoothing:
     prune_distance: self-collision sphere pairs farther apart than margin + this [m] in every
     sampled configuration are dropped; prune_samples: number of those samples;
     cone_epsilon: ε of the smoothed friction cone (per unit total normal force);
+    (ranges: :data:`SMOOTHING_RANGES`);
     complementarity: ε [m] of the relaxed complementarity rows d_l·φ̄_l ≤ ε (the penalty
     weight ``weights.complementarity`` drives the products to 0; the polish makes contacts exact);
     clearance_curvature: the self-collision and obstacle rows' second derivatives enter the
@@ -211,7 +223,11 @@ def _smoothing(t: Table) -> Smoothing:
                 t.fail(k, f"must be true or false, got {vals[k]!r}")
     n = vals["prune_samples"]
     if n != int(n):
-        t.fail("prune_samples", f"must be a whole number, got {n}")
+        t.fail("prune_samples", f"must be a whole number, got {n:g}")
+    for k, (lo, hi) in SMOOTHING_RANGES.items():
+        if not lo <= vals[k] <= hi:             # softmin's 0 is already out (positive)
+            t.fail(k, f"must be between {lo:g} and {hi:g}{'' if k == 'prune_samples' else ' [m]'}, "
+                      f"got {vals[k]:g}")
     vals["prune_samples"] = int(n)
     return Smoothing(**vals)
 
@@ -235,6 +251,8 @@ def _ipopt(t: Table) -> dict:
             t.fail(k, f"must be a number or a string, got {type(v).__name__}")
         if k == "hessian_approximation" and v not in HESSIANS:
             t.fail(k, f"must be one of {', '.join(HESSIANS)}, got {v!r}")
+        if k == "linear_solver" and v not in LINEAR_SOLVERS:
+            t.fail(k, f"must be one of {', '.join(LINEAR_SOLVERS)} (the ones this Ipopt loads), got {v!r}")
         out[k] = v
     check_options(out, t.fail)
     return out

@@ -25,6 +25,21 @@ from .surrogate import certified_q1, sigma_value
 __all__ = ["CONSTANT_INFEASIBLE", "NLP", "NO_CONTACTS", "ContactResult", "NLPResult", "contact_set"]
 
 INF = np.inf
+# Ipopt statuses of a solve that stopped before its first iteration: CasADi's iter_count is then
+# whatever the stats held (seen: -855376272), not a count
+NOT_STARTED = ("Invalid_Option", "Invalid_Problem_Definition", "Not_Enough_Degrees_Of_Freedom")
+
+
+def iterations_of(stats: dict) -> int:
+    """The iterations of a solve by its stats: 0 for one that never started (:data:`NOT_STARTED`)
+    or a count that is none (negative)."""
+    if str(stats.get("return_status", "")) in NOT_STARTED:
+        return 0
+    try:
+        n = int(stats.get("iter_count", 0))
+    except (TypeError, ValueError):
+        return 0
+    return n if n >= 0 else 0
 
 
 class NLP:
@@ -328,7 +343,7 @@ class NLP:
         sol = solver(x0=z, p=p, lbx=st.lbx, ubx=st.ubx, lbg=st.lbg, ubg=st.ubg)
         stats = solver.stats()
         phases.append({"phase": phase, "status": str(stats.get("return_status", "")),
-                       "iterations": int(stats.get("iter_count", 0)), "time": time.perf_counter() - t_run})
+                       "iterations": iterations_of(stats), "time": time.perf_counter() - t_run})
         return self._result(np.array(sol["x"]).reshape(-1), bool(stats.get("success", False)),
                             str(stats.get("return_status", "")), float(sol["f"]), st, dict(stats), phases,
                             np.array(sol["g"]).reshape(-1), t0)
