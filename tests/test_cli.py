@@ -273,3 +273,40 @@ def test_solve_says_what_check_says_before_solving(tmp_path, capsys):
     assert main(["solve", str(frozen), "--starts", "1"]) == 2
     err = capsys.readouterr().err.splitlines()
     assert err[0].startswith(f"cxopt solve: warning: {frozen}: payloads[0].radius") and len(err) == 2
+
+
+@pytest.mark.parametrize("argv, says", [
+    (["solve", "--starts", "two"], "cxopt solve: error: argument --starts/-k: invalid int value: 'two'"),
+    (["show", "g.jsonl", "--out", "g.png", "--index", "x"], "cxopt show: error: argument --index"),
+    (["validate"], "cxopt validate: error: the following arguments are required: results"),
+    (["show", "g.jsonl"], "cxopt show: error: the following arguments are required: --out"),
+    (["trace"], "cxopt: error: argument COMMAND: invalid choice: 'trace'"),
+    (["--bogus"], "cxopt: error: unrecognized arguments: --bogus"),
+    (["solve", "--bogus"], "error: unrecognized arguments: --bogus"),
+    (["batch", "paper_utah_mit_sphere", "--starts", "2"], "cxopt batch: error: the following arguments are "
+                                                          "required: --out/-o"),
+    (["grid", "paper_utah_mit_sphere", "--sets"], "cxopt grid: error: argument --sets: expected one argument"),
+])
+def test_a_bad_command_line_is_one_line_exit_2(capsys, argv, says):
+    """argparse's errors, of cxopt and of every subcommand (one parser class): one line, no usage block."""
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and len(err.strip().splitlines()) == 1 and says in err and "usage:" not in err
+
+
+def test_a_bad_command_line_in_a_real_process_is_one_line():
+    r = subprocess.run([sys.executable, "-m", "cxopt", "solve", "--starts", "two"], capture_output=True, text=True)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+
+
+def test_help_still_shows_the_usage(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["solve", "--help"])
+    assert e.value.code == 0 and capsys.readouterr().out.startswith("usage: cxopt solve")
+
+
+def test_solve_starts_has_the_batch_bound(capsys):
+    assert main(["solve", "--starts", "100001"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["cxopt solve: error: --starts: must be at most 100000, got 100001"]

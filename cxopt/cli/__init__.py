@@ -1,8 +1,8 @@
 """The ``cxopt`` command: subcommands that only call the library.
 
 Each subcommand is a module here with ``register(subparsers)`` and ``run(args) -> int``.
-Bad input gives one line on stderr and exit code 2; other cxopt errors exit code 1; Ctrl-C one
-line and exit code 130.
+Bad input gives one line on stderr and exit code 2 (a bad command line too: :mod:`.parser`);
+other cxopt errors exit code 1; Ctrl-C one line and exit code 130.
 """
 
 from __future__ import annotations
@@ -14,12 +14,13 @@ import sys
 
 from .. import __version__
 from ..errors import CxoptError, InputError
+from .parser import OneLineParser
 
 SUBCOMMANDS = ("instances", "check", "grid", "solve", "validate", "show", "batch", "compare")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(                 # its subparsers too: argparse errors are one line, exit 2
         prog="cxopt", description="Grasp synthesis for multi-fingered hands in the CX-space.")
     parser.add_argument("--version", action="version", version=f"cxopt {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")

@@ -51,15 +51,20 @@ REFINE_OPTIONS = {"mu_init": 1e-5}
 REFINE_ROUNDS = 2        # exact-distance refinements per start at most
 
 
+MAX_STARTS = 100_000       # the warm starter samples ~100 candidates a start: 10⁷ starts is all the memory
+
+
 def check_starts_seed(starts, seed, names: tuple[str, str] = ("starts", "seed")) -> tuple[int, int]:
-    """``(starts, seed)`` as ints if ``starts`` is a whole number ≥ 1 and ``seed`` one ≥ 0 (a
-    bool or a float is not); else :class:`~cxopt.errors.InputError` naming ``names`` (the CLI
-    passes its flags)."""
+    """``(starts, seed)`` as ints if ``starts`` is a whole number from 1 to :data:`MAX_STARTS` and
+    ``seed`` one ≥ 0 (a bool or a float is not); else :class:`~cxopt.errors.InputError` naming
+    ``names`` (the CLI passes its flags)."""
     for value, name, lo in ((starts, names[0], 1), (seed, names[1], 0)):
         if isinstance(value, bool) or not isinstance(value, numbers.Integral):
             raise InputError(name, "", f"must be a whole number >= {lo}, got {value!r}")
         if value < lo:
             raise InputError(name, "", f"must be >= {lo}, got {value}")
+    if starts > MAX_STARTS:
+        raise InputError(names[0], "", f"must be at most {MAX_STARTS}, got {starts}")
     return int(starts), int(seed)
 
 
