@@ -167,6 +167,7 @@ BAD = [
     ["grid", "paper_utah_mit_sphere", "--sets", "some"],
     ["grid", "paper_utah_mit_sphere", "--out", "grasps.txt"],
     ["grid", "paper_utah_mit_sphere", "--top", "-1"],
+    ["grid", "paper_utah_mit_sphere", "--resolution", "thumb_proximal=4,thumb_proximal=5"],   # was: last wins
 ]
 
 
@@ -299,3 +300,9 @@ def test_forecast_durations_read_naturally():
     from cxopt.grid.forecast import duration
 
     assert [duration(s) for s in (42.4, 660, 11_520)] == ["42 s", "11 min", "3.2 h"]
+
+
+def test_a_grid_over_the_cell_budget_names_the_resolution_and_the_budget(capsys):
+    assert main(["grid", "paper_utah_mit_sphere", "--resolution", "100000", "--no-figures", "--quiet"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "at --resolution 100000" in err[0] and "raise --max-cells" in err[0]

@@ -25,9 +25,12 @@ def parse_resolution(text: str, dim: int, names: list[str]) -> list[int]:
     for it in items:
         if "=" in it:
             name, _, val = it.partition("=")
-            if name.strip() not in names:
-                raise InputError("--resolution", name.strip(), f"unknown CX coordinate (have: {', '.join(names)})")
-            per[name.strip()] = _count(val)
+            name = name.strip()
+            if name not in names:
+                raise InputError("--resolution", name, f"unknown CX coordinate (have: {', '.join(names)})")
+            if name in per:
+                raise InputError("--resolution", name, "given twice")
+            per[name] = _count(val)
         else:
             bare.append(_count(it))
     if len(bare) == 1:

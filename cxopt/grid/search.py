@@ -141,8 +141,9 @@ def run_grid(instance, counts: list[int] | None = None, *, sets: str = "all", ma
     cells = {part: axes.size(joint_coords(space, part_joints(hand, part)) + pose) for part in parts_of(instance)}
     for part, n in cells.items():       # every budget before the pose cells' placements (10⁶ at a 6-D pose)
         if n > max_cells:
-            raise GridTooLarge(f"Ψ_pyld[{part}] would need {n} cells (> --max-cells {max_cells})",
-                               [], subspaces, times)
+            res = axes.counts[0] if len(set(axes.counts)) == 1 else ",".join(map(str, axes.counts))
+            raise GridTooLarge(f"Ψ_pyld[{part}] would need {n} cells at --resolution {res} (> --max-cells "
+                               f"{max_cells}): lower --resolution or raise --max-cells", [], subspaces, times)
     placements = pose_placements(axes, pose)
     parts: dict[str, PartGrid] = {}
     for part, n in cells.items():
