@@ -28,7 +28,7 @@ from cxopt.batch.tasks import Task, make_tasks
 from cxopt.batch.work import (failure_line, install_starts, instance_of, known_starts, starts_key, task_section,
                               worker_id)
 from cxopt.cli import main
-from cxopt.errors import InputError
+from cxopt.errors import InputError, ResultFileError
 from cxopt.grasp import read_grasps
 from cxopt.instance import load_instance, resolve_instance_path
 from cxopt.nlp.formulation import load_formulation, resolve_formulation_path
@@ -467,7 +467,8 @@ def test_failed_tasks_run_again_on_the_next_run(tmp_path):
     argv = CLI + ["batch", INSTANCE, "--starts", "2", "--workers", "2", "--out", str(out),
                   "--no-progress", "--summary", str(summary)]
     first = subprocess.run(argv + ["--time-limit", "0.001"], capture_output=True, text=True, timeout=300)
-    assert first.returncode == 0, first.stderr
+    assert first.returncode == 1, first.stderr                # no task of the run finished
+    assert "no task of this run finished" in first.stderr
     assert [d["task"]["status"] for d in read_lines(out)] == ["timeout"] * 2
     again = subprocess.run(argv, capture_output=True, text=True, timeout=300)
     assert again.returncode == 0, again.stderr
@@ -492,6 +493,7 @@ def test_failed_tasks_run_again_on_the_next_run(tmp_path):
     ([INSTANCE, "--starts", "2", "--workers", "two"], "--workers"),
     ([INSTANCE, "--starts", "2", "--executor", "threads"], "--executor"),
     ([INSTANCE, "--starts", "0"], "--starts"),
+    ([INSTANCE, "--starts", "10000000"], "--starts: must be at most 100000"),     # was a MemoryError after 45 s
 ])
 def test_cli_bad_input_is_one_line_exit_2(tmp_path, capsys, argv, what):
     assert main(["batch", *argv, "--out", str(tmp_path / "o.jsonl")]) == 2
@@ -516,3 +518,58 @@ def test_a_worker_refuses_a_task_whose_files_changed_after_the_batch_started(tmp
     edit(inst, "friction = 0.5", "friction = 0.8")
     with pytest.raises(InputError, match="changed after the batch started"):
         check_digest(task, load_instance(inst))
+
+
+def test_a_run_in_which_every_task_fails_exits_1(tmp_path, monkeypatch, capsys):
+    """As cxopt solve without a verified grasp: no task of this run finished is exit code 1 with
+    one stderr line; a run with nothing left to do, or with one task done, is 0."""
+    monkeypatch.setattr(cxopt.batch, "run_batch", partial(run_batch, fn=fake_task))
+    out = tmp_path / "all_fail.jsonl"
+    argv = ["batch", INSTANCE, "--starts", "2", "--executor", "serial", "--out", str(out), "--no-progress"]
+    monkeypatch.setenv(faults.ENV, "raise@0,raise@1")
+    assert main(argv) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no task of this run finished: all 2 failed" in err[0]
+    monkeypatch.setenv(faults.ENV, "raise@1")
+    assert main(argv) == 0                                     # start 0 done now
+    assert main(argv + ["--no-retry-failed"]) == 0             # nothing run
+
+
+@pytest.mark.parametrize("line, says", [
+    ("[1, 2]", "line 2: must be a JSON object, got a list"),
+    ("5", "line 2: must be a JSON object, got a number"),
+    ("null", "line 2: must be a JSON object, got null"),
+    ('{"task": [1]}', "line 2: task: must be a JSON object, got a list"),
+    ('{"task": {"instance": "i", "formulation": "f", "starts": [1], "seed": 0, "index": 0}}',
+     "line 2: task.starts: must be a whole number, got [1]"),
+    ('{"task": {"instance": 3, "formulation": "f", "starts": 1, "seed": 0, "index": 0}}',
+     "line 2: task.instance: must be a string, got 3"),
+    ('{"task": {"instance": "i", "formulation": "f", "starts": 1, "seed": true, "index": 0}}',
+     "line 2: task.seed: must be a whole number, got true"),
+    ('{"task": {"instance": "i", "formulation": "f", "starts": 1, "seed": 0, "index": -1}}',
+     "line 2: task.index: must be >= 0, got -1"),
+    ('{"task": {"instance": "i", "formulation": "f", "starts": 1, "seed": 0, "index": 0, "digest": 5}}',
+     "line 2: task.digest: must be a string, got 5"),
+])
+def test_a_line_not_of_a_batch_lines_structure_names_the_file_and_the_line(tmp_path, capsys, line, says):
+    """Resuming read such lines as done tasks (a list, a number, null) or raised TypeError (an
+    unhashable key): now one line naming the file and the line, exit 2, nothing run."""
+    out = tmp_path / "b.jsonl"
+    run_batch([INSTANCE], 1, out, executor="serial", progress=False, fn=fake_task)
+    out.write_text(out.read_text() + line + "\n")
+    with pytest.raises(ResultFileError) as err:
+        read_lines(out)
+    assert str(out) in str(err.value) and says in str(err.value)
+    before = out.read_bytes()
+    assert main(["batch", INSTANCE, "--starts", "1", "--executor", "serial", "--out", str(out), "--no-progress"]) == 2
+    msg = capsys.readouterr().err.strip().splitlines()
+    assert len(msg) == 1 and says in msg[0] and out.read_bytes() == before
+
+
+def test_an_older_line_without_a_digest_still_reads():
+    from cxopt.batch.sink import line_problem
+
+    assert line_problem({"task": {"instance": "i", "formulation": "f", "starts": 2, "seed": 0, "index": 1}}) is None
+    assert line_problem({"task": {"instance": "i", "formulation": "f", "starts": 2, "seed": 0, "index": 1,
+                                  "digest": None, "status": "timeout"}}) is None
+    assert line_problem({"joints": {}}) is None                # not a task's line: left out of the keys

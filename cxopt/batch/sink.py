@@ -22,11 +22,17 @@ from ..errors import InputError, ResultFileError
 from ..grasp import append_jsonl
 from .tasks import key_of, without_digest
 
+# the types of a ``task`` section's key fields (None: a line of an older version without a digest)
+_FIELD_TYPES = {"instance": (str,), "formulation": (str,), "starts": (int,), "seed": (int,),
+                "digest": (str, type(None)), "index": (int,), "status": (str,)}
+_FIELD_LOWEST = {"starts": 1, "seed": 0, "index": 0}
+
 
 def read_lines(path: Path, repair: bool = False) -> list[dict]:
     """The complete lines of ``path`` (none if it does not exist). A last line without its
     newline is torn: dropped, and cut from the file when ``repair``. A bad complete line is a
-    :class:`ResultFileError`."""
+    :class:`ResultFileError` naming its number: not JSON, or not of a batch line's structure
+    (:func:`line_problem`)."""
     if not path.exists():
         return []
     data = path.read_bytes()
@@ -36,15 +42,48 @@ def read_lines(path: Path, repair: bool = False) -> list[dict]:
     for n, raw in enumerate(lines, 1):
         if raw.strip():
             try:
-                out.append(json.loads(raw))
-            except json.JSONDecodeError as exc:
-                raise ResultFileError(path, f"line {n}", f"not valid JSON ({exc.msg})") from None
+                line = json.loads(raw)
+            except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+                raise ResultFileError(path, f"line {n}", f"not valid JSON ({getattr(exc, 'msg', exc)})") from None
+            problem = line_problem(line)
+            if problem:
+                raise ResultFileError(path, f"line {n}", problem)
+            out.append(line)
         good_end += len(raw) + 1
     if tail and repair:
         with open(path, "r+b") as f:
             f.truncate(good_end)
             os.fsync(f.fileno())
     return out
+
+
+def line_problem(line) -> str | None:
+    """What is wrong with the structure of a batch line (None if nothing): it must be a JSON
+    object, and its ``task`` section, if any, an object whose key fields (those it has) are of
+    their types: ``instance``, ``formulation`` (and ``status``) strings, ``digest`` a string,
+    ``starts`` ≥ 1, ``seed`` and ``index`` ≥ 0 whole numbers."""
+    if not isinstance(line, dict):
+        return f"must be a JSON object, got {_kind(line)}"
+    if "task" not in line:
+        return None
+    task = line["task"]
+    if not isinstance(task, dict):
+        return f"task: must be a JSON object, got {_kind(task)}"
+    for k, types in _FIELD_TYPES.items():
+        if k not in task:
+            continue
+        v = task[k]
+        if isinstance(v, bool) or not isinstance(v, types):
+            what = "a whole number" if int in types else "a string"
+            return f"task.{k}: must be {what}, got {json.dumps(v)[:60]}"
+        if k in _FIELD_LOWEST and v < _FIELD_LOWEST[k]:
+            return f"task.{k}: must be >= {_FIELD_LOWEST[k]}, got {v}"
+    return None
+
+
+def _kind(value) -> str:
+    return {dict: "an object", list: "a list", str: "a string", type(None): "null", bool: "a boolean"}.get(
+        type(value), "a number")
 
 
 def line_key(line: dict) -> tuple | None:

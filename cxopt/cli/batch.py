@@ -56,6 +56,8 @@ def _number(text, key: str, lo: float, kind=int):
 
 def parse(args) -> dict:
     """The checked keyword arguments of :func:`cxopt.batch.run_batch` (InputError on bad input)."""
+    from ..pipeline.run import check_starts_seed
+
     if args.executor not in EXECUTOR_NAMES:
         raise InputError("--executor", "", f"must be one of {', '.join(EXECUTOR_NAMES)}, got {args.executor!r}")
     workers = _number(args.workers, "workers", 1) if args.workers is not None else (os.cpu_count() or 1)
@@ -67,8 +69,10 @@ def parse(args) -> dict:
     if args.summary:
         check_file(args.summary, "--summary", (".json",))
     limit = _number(args.time_limit, "time-limit", 0, float)
-    return dict(sources=args.instances, starts=_number(args.starts, "starts", 1), out=out,
-                formulation=args.formulation, seed=_number(args.seed, "seed", 0), executor=args.executor,
+    starts, seed = check_starts_seed(_number(args.starts, "starts", 1), _number(args.seed, "seed", 0),
+                                     ("--starts", "--seed"))       # solve's bounds
+    return dict(sources=args.instances, starts=starts, out=out,
+                formulation=args.formulation, seed=seed, executor=args.executor,
                 workers=1 if args.executor == "serial" else workers, scheduler=args.scheduler,
                 time_limit=limit if 0 < limit < math.inf else None, progress=not args.no_progress,
                 retry_failed=not args.no_retry_failed)
@@ -130,4 +134,8 @@ def run(args) -> int:
     if args.summary:
         write_text(args.summary, json.dumps(d, indent=1) + "\n", "--summary")
     print(json.dumps(d, indent=1) if args.json else format_report(report))
+    if report.ran and report.failed == report.ran:     # as cxopt solve without a verified grasp
+        print(f"cxopt batch: no task of this run finished: all {report.ran} failed (error, timeout or crash; "
+              f"their reasons are in {report.out})", file=sys.stderr)
+        return 1
     return 0
