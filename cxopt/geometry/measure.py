@@ -8,7 +8,6 @@ points within ``smooth_band`` (0.02 m) of the surface. The numbers in
 
 from __future__ import annotations
 
-import argparse
 import os
 import time
 from pathlib import Path
@@ -16,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from . import Box, Capsule, ConvexPolytope, Cylinder, Ellipsoid, HalfSpace, Sphere, TriangleMesh
+from ..cli.parser import OneLineParser
 
 
 def shapes(ycb: Path | None = None) -> list[tuple[str, object]]:
@@ -48,7 +48,7 @@ def shapes(ycb: Path | None = None) -> list[tuple[str, object]]:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = OneLineParser(prog="python -m cxopt.geometry.measure", description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=20000, help="fresh sample size per shape")
     default_ycb = os.environ.get("CXOPT_YCB_DIR", Path(__file__).resolve().parents[3] / "shared" / "objects" / "ycb")
     ap.add_argument("--ycb", type=Path, default=Path(default_ycb))

@@ -29,13 +29,13 @@ Run ``python -m cxopt.hand.generator`` to regenerate the shipped URDFs and specs
 
 from __future__ import annotations
 
-import argparse
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal, Sequence
 
 import numpy as np
+from ..cli.parser import OneLineParser
 
 DATA = Path(__file__).parent / "data"
 DENSITY = 1500.0  # kg/m³: plastic/aluminium-and-tendon average (estimate) for every link
@@ -427,7 +427,7 @@ def shipped_designs() -> list[HandDesign]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m cxopt.hand.generator",
+    parser = OneLineParser(prog="python -m cxopt.hand.generator",
                                      description="Regenerate the shipped generated hand URDFs and specs.")
     parser.add_argument("--out", type=Path, default=DATA, help="data folder (default: the package's)")
     args = parser.parse_args(argv)

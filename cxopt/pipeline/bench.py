@@ -6,7 +6,6 @@ verified, verified grasps per second of the whole pipeline, best Q.
 
 from __future__ import annotations
 
-import argparse
 import platform
 import sys
 import time
@@ -17,6 +16,7 @@ import numpy as np
 from ..grasp import write_grasps
 from ..instance import load_instance
 from .run import run
+from ..cli.parser import OneLineParser
 
 DEFAULT = ["paper_utah_mit_sphere", "utah_mit_sphere", "utah_mit_box", "allegro_sphere", "allegro_box",
            "allegro_cylinder", "allegro_mesh", "allegro_sphere_table", "allegro_two_spheres"]
@@ -66,7 +66,7 @@ def to_markdown(rows: list[dict], command: str) -> str:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = OneLineParser(prog="python -m cxopt.pipeline.bench", description=__doc__.splitlines()[0])
     p.add_argument("instances", nargs="*", default=DEFAULT)
     p.add_argument("--starts", type=int, default=8)
     p.add_argument("--seed", type=int, default=0)

@@ -14,7 +14,6 @@ The meshes are not part of the repository: the command reads them where they are
 
 from __future__ import annotations
 
-import argparse
 import json
 import re
 import sys
@@ -25,6 +24,7 @@ import numpy as np
 from ..errors import GeometryError, InputError
 from ..paths import cache_dir
 from .bench import bench, to_markdown
+from ..cli.parser import OneLineParser
 
 INSTANCE = """name = {instance}
 description = {description}
@@ -76,7 +76,7 @@ def ycb_instance(obj: Path, out_dir: Path) -> Path:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = OneLineParser(prog="python -m cxopt.pipeline.ycb", description=__doc__.splitlines()[0])
     p.add_argument("objects", nargs="*", help="object names (file stems); default: every .obj in --dir")
     p.add_argument("--dir", default="../shared/objects/ycb")
     p.add_argument("--starts", type=int, default=4)

@@ -12,7 +12,6 @@ its surface).
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from collections import Counter
@@ -23,6 +22,7 @@ import numpy as np
 
 from ..errors import CxoptError, ResultFileError
 from ..grasp import read_grasps
+from ..cli.parser import OneLineParser
 
 
 @dataclass
@@ -147,7 +147,7 @@ def format_stats(s: HoldStats) -> str:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = OneLineParser(prog="python -m cxopt.sim.stats", description=__doc__.splitlines()[0])
     p.add_argument("file", help="a cxopt validate --out file (.json)")
     a = p.parse_args(argv)
     try:

@@ -3,12 +3,12 @@
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 from typing import Sequence
 
 from .links import _link_prims
 from .sets import sphere_sets
+from ...cli.parser import OneLineParser
 
 
 def _report_rows(name: str, model, geom_model, max_error: float):
@@ -75,7 +75,7 @@ def report(hands: Sequence[str] = ("utah_mit", "allegro", "parametric_3x3"),
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m cxopt.hand.spheres",
+    parser = OneLineParser(prog="python -m cxopt.hand.spheres",
                                      description="Sphere-set approximations of hand collision geometry.")
     parser.add_argument("--report", action="store_true", help="write the markdown report")
     parser.add_argument("--out", type=Path, default=Path("results/sphere_sets.md"))
