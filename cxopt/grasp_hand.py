@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .errors import ResultFileError
+from .errors import HandError, ResultFileError
 from .grasp import Grasp
 from .hand.model import read_urdf_tree
 
@@ -32,6 +32,10 @@ def check_grasp_hand(grasp: Grasp, source=None, where: str = "") -> None:
     if not urdf.is_file():
         raise ResultFileError(source, f"{where}hand_urdf", f"URDF not found: {urdf}")
     tree = read_urdf_tree(urdf)
+    other = next((j for j, t in tree.joint_type.items() if t not in ("revolute", "prismatic", "fixed")), None)
+    if other is not None:          # what HandModel refuses too (the hold test's servos need a range)
+        raise HandError(urdf, f"joint {other}", f"a {tree.joint_type[other]} joint: only revolute and prismatic "
+                                                "joints are supported (give continuous joints limits)")
     if grasp.frame and grasp.frame != tree.root:
         raise ResultFileError(source, f"{where}frame", f"{grasp.frame!r} is not the root link {tree.root!r} of {urdf}")
     for name, value in grasp.joints.items():

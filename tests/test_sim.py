@@ -253,6 +253,22 @@ def test_a_grasp_the_urdf_rules_out_is_not_simulated(good, tmp_path, run_cli, ch
     assert "grasp 0" not in err                      # no progress line: nothing was simulated
 
 
+def test_a_continuous_joint_in_the_urdf_is_one_line(good, tmp_path, run_cli):
+    """A grasp whose URDF has a continuous joint (MuJoCo's servo needs a range; the hand model
+    refuses it too): ``cxopt validate`` says so in one line naming the URDF and the joint."""
+    from pathlib import Path as P
+
+    urdf = tmp_path / "hand.urdf"
+    text = P(good.hand_urdf).read_text()
+    assert 'name="joint_1.0" type="revolute"' in text
+    urdf.write_text(text.replace('name="joint_1.0" type="revolute"', 'name="joint_1.0" type="continuous"'))
+    bad = copy.deepcopy(good)
+    bad.hand_urdf = str(urdf)
+    code, out, err = run_cli("validate", write_grasps(tmp_path / "g.jsonl", [bad]))
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert str(urdf) in err and "joint joint_1.0" in err and "continuous" in err
+
+
 def test_joints_at_their_urdf_limits_pass(good, allegro):
     """At a limit, or beyond it by less than JOINT_LIMIT_TOL (a solver's bound, a JSON round
     trip), a joint is fine."""

@@ -7,7 +7,7 @@ from pathlib import Path
 from ..errors import InputError
 from ..grasp import read_grasps
 from ..grasp_hand import check_grasp_hand
-from .outputs import check_file
+from .outputs import check_file, writing
 
 
 def register(sub):
@@ -55,13 +55,15 @@ def run(args) -> int:
     if args.slice:
         from ..viz.slices import slice_picture
 
-        slice_picture(grasps[indices[0]], args.slice[0], args.slice[1], args.out,
-                      resolution=args.resolution, instance=args.instance, source=Path(args.result))
+        with writing(args.out, "--out"):
+            slice_picture(grasps[indices[0]], args.slice[0], args.slice[1], args.out,
+                          resolution=args.resolution, instance=args.instance, source=Path(args.result))
         print(f"wrote {args.out} (slice {args.slice[0]} × {args.slice[1]} through grasp {indices[0]})")
         return 0
     from ..viz.picture import grasp_picture
 
-    used = grasp_picture(grasps, indices, args.out, args.renderer, tuple(args.view) if args.view else None,
-                         source=Path(args.result))
+    with writing(args.out, "--out"):
+        used = grasp_picture(grasps, indices, args.out, args.renderer, tuple(args.view) if args.view else None,
+                             source=Path(args.result))
     print(f"wrote {args.out} ({len(indices)} grasp{'s' if len(indices) > 1 else ''}, {used} renderer)")
     return 0
