@@ -217,3 +217,14 @@ def test_a_mirrored_collision_mesh_loads(tmp_path):
         g = hand.collision_model.geometryObjects[gid].geometry
         g.computeLocalAABB()
         assert np.asarray(g.aabb_center)[0] == pytest.approx(sign * 0.01, abs=1e-6)
+
+
+def test_what_exporters_write_and_urdfdom_ignores_loads(tmp_path):
+    """A zero axis on a fixed joint (SolidWorks exporter, xacro) and a moment of inertia of
+    -5e-20 (float noise for 0) load; a zero axis on a revolute joint is refused (the table)."""
+    text = GOOD.replace('<link name="dist"><collision>',
+                        '<link name="dist"><inertial><mass value="0.01"/><inertia ixx="-5.42101e-20" ixy="0" '
+                        'ixz="0" iyy="1e-6" iyz="0" izz="1e-6"/></inertial><collision>')
+    text = text.replace("</robot>", '<joint name="tipj" type="fixed"><parent link="dist"/><child link="tip"/>'
+                                    '<axis xyz="0 0 0"/></joint><link name="tip"/></robot>')
+    assert _hand(tmp_path, text).joint_names == ["j1", "j2"]

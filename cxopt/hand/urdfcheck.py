@@ -107,7 +107,9 @@ def _inertial_problem(el: ET.Element) -> str | None:
         return f"<inertia> needs finite numbers for {', '.join(missing)}"
     if float(mass.get("value")) < 0:            # 0 is a massless (dummy) link
         return f"<mass value={mass.get('value')!r}> is negative"
-    negative = [f"{a}={inertia.get(a)!r}" for a in ("ixx", "iyy", "izz") if float(inertia.get(a)) < 0]
+    diag = [float(inertia.get(a)) for a in ("ixx", "iyy", "izz")]
+    noise = 1e-12 + 1e-6 * sum(abs(v) for v in diag)     # exporters write -5e-20 for 0
+    negative = [f"{a}={inertia.get(a)!r}" for a, v in zip(("ixx", "iyy", "izz"), diag) if v < -noise]
     if negative:
         return f"<inertia {' '.join(negative)}>: a moment of inertia cannot be negative"
     return _origin_problem(el)
@@ -143,7 +145,9 @@ def _joint_problem(el: ET.Element, links: set[str]) -> str | None:
                     return f"<{tag} {attr}={value!r}> must be a finite number"
     axis = el.find("axis")
     bad = _origin_problem(el) or _vector_problem(axis, "xyz")
-    if not bad and axis is not None and axis.get("xyz") is not None and not any(float(v) for v in axis.get("xyz").split()):
+    moves = el.get("type") in ("revolute", "continuous", "prismatic")   # a fixed joint's axis is ignored
+    if not bad and moves and axis is not None and axis.get("xyz") is not None and \
+            not any(float(v) for v in axis.get("xyz").split()):
         bad = f"<axis xyz={axis.get('xyz')!r}> is zero: a joint axis needs a direction"
     return bad
 
@@ -228,7 +232,9 @@ def mesh_link(robot: ET.Element, filename: str) -> str | None:
 
 
 # what assimp (coal's mesh loader) reads, by file name ending; MuJoCo reads STL and OBJ
-MESH_SUFFIXES = (".stl", ".obj", ".dae", ".ply", ".off", ".3ds", ".fbx", ".gltf", ".glb", ".x3d")
+MESH_SUFFIXES = (".stl", ".obj", ".dae", ".ply", ".off", ".3ds", ".fbx", ".gltf", ".glb", ".x3d", ".3mf",
+                 ".blend", ".x", ".ms3d", ".ac", ".ase", ".lwo", ".lws", ".b3d", ".irrmesh", ".md2", ".md3",
+                 ".smd", ".q3o", ".xgl", ".zgl", ".ifc", ".ter", ".nff", ".raw", ".cob")
 
 
 def mesh_candidates(urdf: Path, filename: str, mesh_dirs: Sequence[str | Path] | None = None) -> list[Path]:
