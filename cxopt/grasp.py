@@ -185,7 +185,7 @@ def _parse(d: Any, source: Path, where: str) -> Grasp:
                  quality=_quality(d, source, where), verification=_verification(d, source, where),
                  solver=_need(d, "solver", dict, source, where),
                  loads=d.get("loads", {}) if isinstance(d.get("loads", {}), dict) else {},
-                 squeeze=d.get("squeeze", {}) if isinstance(d.get("squeeze", {}), dict) else {},
+                 squeeze=_need(d, "squeeze", dict, source, where) if "squeeze" in d else {},
                  obstacles=obstacles, frame=_need(d, "frame", str, source, where) if "frame" in d else "")
 
 
@@ -223,7 +223,20 @@ def _quality(d: dict, source: Path, where: str) -> dict:
     quality = _need(d, "quality", dict, source, where)
     if quality.get("value") is not None and not _is_number(quality["value"]):
         raise ResultFileError(source, f"{where}quality.value", f"must be a finite number or null, got {quality['value']!r}")
+    friction_edges(quality, source, where)
     return quality
+
+
+def friction_edges(quality: dict, source=None, where: str = "") -> int:
+    """``quality.friction_edges`` (8 when absent): a whole number from 3 to
+    :data:`cxopt.instance.MAX_FRICTION_EDGES`; ResultFileError naming the key otherwise."""
+    from .instance import MAX_FRICTION_EDGES
+
+    edges = quality.get("friction_edges", 8)
+    if isinstance(edges, bool) or not isinstance(edges, int) or not 3 <= edges <= MAX_FRICTION_EDGES:
+        raise ResultFileError(source, f"{where}quality.friction_edges",
+                              f"must be a whole number from 3 to {MAX_FRICTION_EDGES}, got {edges!r}")
+    return edges
 
 
 def _verification(d: dict, source: Path, where: str) -> dict:

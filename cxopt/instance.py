@@ -35,7 +35,7 @@ PAYLOAD_SHAPES = tuple(k for k in SHAPE_KEYS if k != "plane")
 # folder separators, no leading dot ("..", hidden files), nothing a shell would need to quote
 SAFE_NAME = re.compile(r"[A-Za-z0-9_\-][A-Za-z0-9_.\-]*")
 MAX_FRICTION = 10.0                     # μ above this is no Coulomb coefficient (rubber on rubber is ~1-2)
-MAX_FRICTION_EDGES = 64                 # the cone's edges: 8 is the default, 64 already ~0.1% of its area
+MAX_FRICTION_EDGES = 256                # the cone's edges: 8 is the default; beyond, a quality study's cost only
 
 
 @dataclass(frozen=True)

@@ -77,6 +77,9 @@ def test_single_grasp_is_one_object(tmp_path):
     (lambda d: d.update(friction=-0.5), "friction"),
     (lambda d: d.update(friction=float("nan")), "friction"),
     (lambda d: d["quality"].update(value="high"), "quality.value"),
+    (lambda d: d["quality"].update(friction_edges=10**6), "quality.friction_edges"),
+    (lambda d: d["quality"].update(friction_edges=2), "quality.friction_edges"),
+    (lambda d: d.update(squeeze=[]), "squeeze"),
 ])
 def test_bad_grasp_file(tmp_path, mutate, key):
     d = _grasp("allegro_sphere_table").to_dict()

@@ -90,7 +90,7 @@ def test_base_is_valid(write_toml):
     (lambda s: s + "[contact]\nfriction = 1e300\n", "contact.friction"),
     (lambda s: s + "[contact]\nfriction = 10.5\n", "contact.friction"),
     (lambda s: s + "[quality]\nfriction_edges = 1000000000\n", "quality.friction_edges"),
-    (lambda s: s + "[quality]\nfriction_edges = 65\n", "quality.friction_edges"),
+    (lambda s: s + "[quality]\nfriction_edges = 257\n", "quality.friction_edges"),
     # names that would write files outside --out (cxopt grid, cxopt compare)
     (lambda s: s.replace('name = "t"', 'name = "../../escaped"'), "name"),
     (lambda s: s.replace('name = "t"', 'name = "sub/evil"'), "name"),

@@ -410,8 +410,9 @@ def test_the_files_squeeze_pose_drives_the_test_when_asked(good, tmp_path, run_c
     assert code == 2 and "squeeze.joints" in err and len(err.strip().splitlines()) == 1
     bad = copy.deepcopy(g)
     del bad.squeeze["joints"]["index_roll"]
-    code, _, err = run_cli("validate", write_grasps(tmp_path / "b.jsonl", [bad]), "--set", "squeeze=file")
-    assert code == 2 and "squeeze.joints.index_roll" in err and "missing" in err
+    code, _, err = run_cli("validate", write_grasps(tmp_path / "b.jsonl", [g, bad]), "--set", "squeeze=file")
+    assert code == 2 and "grasp 1: squeeze.joints.index_roll" in err and "missing" in err
+    assert "grasp 0" not in err.replace("grasp 1", "")            # refused before simulating grasp 0
 
 
 def test_validate_cli(good, tmp_path, run_cli):
@@ -457,6 +458,10 @@ def test_validate_skips_task_errors_of_a_batch_file(good, tmp_path, run_cli):
     code, out, err = run_cli("validate", errors_only, "--quiet")
     assert code == 2 and out == "" and err.strip().splitlines() == [
         f"cxopt validate: error: {errors_only}: no grasp left to test (2 task errors skipped)"]
+    code, out, err = run_cli("validate", errors_only, path, "--quiet", "--json")   # with another file: a note
+    assert code == 0 and [f["file"] for f in json.loads(out)["files"]] == [str(path)]
+    assert err.strip().splitlines() == [f"cxopt validate: note: {errors_only}: no grasp left to test "
+                                        "(2 task errors skipped): skipped"]
 
 
 def test_show_and_trace_refuse_what_is_no_grasp(good, tmp_path, run_cli, capsys):

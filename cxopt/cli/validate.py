@@ -57,12 +57,13 @@ def _skipped_text(skipped: dict[str, int]) -> str:
 def run(args) -> int:
     from ..batch.skip import SUPERSEDED, TASK_ERROR, skipped_lines
     from ..sim._mujoco import import_mujoco
+    from ..sim.hold import file_squeeze
     from ..sim.batch import params_with, summarize, validate_grasps
 
     params = params_with(args.overrides)
     out = check_file(args.out, "--out", (".json",)) if args.out else None
     figure = check_file(args.figure, "--figure", (".png",), ignore_case=True) if args.figure else None
-    files = []
+    files, empty = [], []
     for path in args.results:
         grasps = read_grasps(path, allow_empty=False)
         indices = list(range(len(grasps)))
@@ -76,12 +77,20 @@ def run(args) -> int:
                    for name, why in (("task_errors", TASK_ERROR), ("superseded", SUPERSEDED))}
         indices = [i for i in indices if i not in skip]
         if not indices:                 # as cxopt show: a file of task errors only has nothing to test
-            raise InputError(path, "", f"no grasp left to test ({_skipped_text(skipped)})")
+            empty.append(InputError(path, "", f"no grasp left to test ({_skipped_text(skipped)})"))
+            continue
         if args.verified_only:
             indices = [i for i in indices if grasps[i].verified]
-        for i in indices:               # what needs the URDF, before the first simulation
-            check_grasp_hand(grasps[i], path, f"grasp {i}: " if len(grasps) > 1 else "")
+        for i in indices:               # what needs the URDF (and the file's squeeze), before the first simulation
+            where = f"grasp {i}: " if len(grasps) > 1 else ""
+            check_grasp_hand(grasps[i], path, where)
+            if params.squeeze == "file":
+                file_squeeze(grasps[i], list(grasps[i].joints), path, where)
         files.append((path, grasps, indices, skipped))
+    if empty and not files:             # nothing to test in any file
+        raise empty[0]
+    for e in empty:                     # the other files are tested
+        print(f"cxopt validate: note: {e}: skipped", file=sys.stderr)
 
     def progress(rec):
         if not args.quiet:

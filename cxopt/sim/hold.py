@@ -25,7 +25,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..errors import ResultFileError
-from ..grasp import Grasp
+from ..grasp import Grasp, friction_edges
 from ._mujoco import import_mujoco
 from .mjcf import SimModel, build_model
 from .params import DIRECTIONS, HoldParams
@@ -142,12 +142,11 @@ def squeeze_delta(mujoco, sm: SimModel, data, contacts, grasp: Grasp, params: Ho
     used (:func:`cxopt.sim.squeeze.squeeze_targets`, ``params.squeeze``); the internal forces
     use the file's ``friction`` and ``quality.friction_edges`` (8 when absent)."""
     jacp = np.zeros((3, sm.model.nv))
-    edges = grasp.quality.get("friction_edges", 8)
-    if params.squeeze == "balanced":     # what the internal forces read (the normals squeeze reads neither)
-        if isinstance(edges, bool) or not isinstance(edges, int) or edges < 3:
-            raise ResultFileError(source, "quality.friction_edges", f"must be a whole number >= 3, got {edges!r}")
-        if not (math.isfinite(grasp.friction) and grasp.friction >= 0):
-            raise ResultFileError(source, "friction", f"must be a finite number >= 0, got {grasp.friction!r}")
+    # what the internal forces read (the normals squeeze reads neither); a grasp read from a file
+    # was checked as it was read, one built in memory is checked here
+    edges = friction_edges(grasp.quality, source) if params.squeeze == "balanced" else 8
+    if params.squeeze == "balanced" and not (math.isfinite(grasp.friction) and grasp.friction >= 0):
+        raise ResultFileError(source, "friction", f"must be a finite number >= 0, got {grasp.friction!r}")
     # the torque reference of the internal forces: any point (they have no net force), the origin here
     groups = [{"jacobians": [], "normals": [], "points": [], "center": np.asarray(o["position"], float),
                "mu": float(grasp.friction), "n_edges": edges} for o in grasp.objects]
@@ -160,17 +159,17 @@ def squeeze_delta(mujoco, sm: SimModel, data, contacts, grasp: Grasp, params: Ho
     return sq.delta, sq.kind
 
 
-def file_squeeze(grasp: Grasp, joints: list[str], source=None) -> np.ndarray:
+def file_squeeze(grasp: Grasp, joints: list[str], source=None, where: str = "") -> np.ndarray:
     """The grasp file's squeeze pose [rad] in the order of ``joints`` (``squeeze.joints``, every
-    one of them a finite number); ResultFileError naming the key otherwise."""
+    one of them a finite number); ResultFileError naming ``where`` + the key otherwise."""
     pose = grasp.squeeze.get("joints")
     if not isinstance(pose, dict):
-        raise ResultFileError(source, "squeeze.joints", "no squeeze pose in the file (files before 2026-12-23 "
-                                                        "have none): use --set squeeze=balanced")
+        raise ResultFileError(source, f"{where}squeeze.joints", "no squeeze pose in the file (files before "
+                                                                "2026-12-23 have none): use --set squeeze=balanced")
     for j in joints:
         v = pose.get(j)
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise ResultFileError(source, f"squeeze.joints.{j}", "missing (every movable URDF joint is needed)"
+            raise ResultFileError(source, f"{where}squeeze.joints.{j}", "missing (every movable URDF joint is needed)"
                                   if j not in pose else f"must be a finite number [rad], got {v!r}")
     return np.array([pose[j] for j in joints], dtype=float)
 

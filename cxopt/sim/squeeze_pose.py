@@ -38,8 +38,13 @@ def squeeze_record(hand, grasp, params: HoldParams = HoldParams()) -> dict:
     force [N] in the hand root frame, applied on the payload (−f·normal ≥ ``f_min`` = 1 N),
     null where its payload was squeezed along the normals; ``scales``: per payload name its s_j
     [rad/(N·m)] (null there), so that a servo of gain kp presses a blocked finger with about
-    kp·s_j·f.
+    kp·s_j·f. ``{}`` when a contact's point or normal is not finite or its normal is zero (a
+    degenerate, unverified attempt).
     """
+    pts = np.array([c.point for c in grasp.contacts], float).reshape(-1, 3)
+    nrm = np.array([c.normal for c in grasp.contacts], float).reshape(-1, 3)
+    if not (np.all(np.isfinite(pts)) and np.all(np.isfinite(nrm)) and np.all(np.linalg.norm(nrm, axis=1) > 0.5)):
+        return {}                      # a degenerate attempt's contacts (a failed solve): no squeeze
     model = hand.model
     data = model.createData()
     q = np.array([grasp.joints[j] for j in hand.joint_names], float)
