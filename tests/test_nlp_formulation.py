@@ -48,7 +48,7 @@ def test_shipped_formulations_load_and_have_their_page():
     ('[smoothing]\nsoftmin = 0.5\n', "smoothing.softmin"),
     ('[smoothing]\ncontact_point_softmin = 0.02\n', "smoothing.contact_point_softmin"),
     # a linear solver Ipopt knows but cannot load here: every solve Invalid_Option
-    ('[ipopt]\nlinear_solver = "ma57"\n', "ipopt.linear_solver"),
+    ('[ipopt]\nlinear_solver = "pardiso"\n', "ipopt.linear_solver"),
     ('[ipopt_retry]\nlinear_solver = "pardiso"\n', "ipopt_retry.linear_solver"),
 ])
 def test_bad_files_name_file_and_key(tmp_path, text, key):
@@ -174,7 +174,7 @@ def test_a_bad_option_given_in_code_is_a_formulation_error_where_the_solver_is_m
 
 def test_the_ends_of_the_smoothing_ranges_and_the_loadable_linear_solvers_load(tmp_path):
     path = tmp_path / "ok.toml"
-    path.write_text("[smoothing]\nprune_samples = 100000\nsphere_error = 0.001\nsphere_fine = 0.0001\n"
+    path.write_text("[smoothing]\nprune_samples = 100000\nsphere_error = 0.00025\nsphere_fine = 0.0001\n"
                     "softmin = 0.01\ncontact_point_softmin = 0\n[ipopt]\nlinear_solver = \"spral\"\n"
                     "[ipopt_retry]\nlinear_solver = \"mumps\"\n")
     f = load_formulation(path)
@@ -187,3 +187,20 @@ def test_an_iteration_count_ipopt_never_ran_is_zero():
     assert iterations_of({"return_status": "Invalid_Option", "iter_count": -855376272}) == 0
     assert iterations_of({"return_status": "Solve_Succeeded", "iter_count": -3}) == 0
     assert iterations_of({"return_status": "Solve_Succeeded", "iter_count": 12}) == 12
+
+
+def test_an_hsl_solver_without_its_library_is_the_formulations_error(tmp_path):
+    """``linear_solver = "ma57"`` loads (a user may have HSL); without libhsl Ipopt ends
+    Invalid_Option, which the solve reports as the formulation file's error, not as failed starts."""
+    from cxopt.pipeline import run
+
+    path = tmp_path / "hsl.toml"
+    path.write_text((formulations_dir() / "optimal.toml").read_text().replace(
+        'hessian_approximation = "exact"', 'hessian_approximation = "exact"\nlinear_solver = "ma57"', 1))
+    assert load_formulation(path).ipopt["linear_solver"] == "ma57"
+    try:
+        run("paper_utah_mit_sphere", path, 1, 0)
+    except FormulationError as err:
+        assert str(path) in str(err) and "Invalid_Option" in str(err)
+    else:
+        pytest.skip("HSL's library is installed here: ma57 solves")

@@ -24,14 +24,15 @@ SET_MODES = ("hard", "penalty", "off")
 SINGULARITY_MODES = ("hard", "barrier", "off")
 QUALITY_MODES = ("objective", "constraint", "off")
 HESSIANS = ("exact", "limited-memory")
-# the linear solvers CasADi's Ipopt here loads: Ipopt accepts the name of any (HSL's ma27/ma57/…,
-# pardiso) but without its library every solve ends Invalid_Option (pardiso: a crash)
-LINEAR_SOLVERS = ("mumps", "spral")
+# the linear solvers of CasADi's Ipopt: mumps and spral built in; HSL's need its library (libhsl,
+# not on PyPI or Debian) at run time, else the first solve ends Invalid_Option, which cxopt reports
+# as this file's error; pardiso is left out (without its library CasADi's Ipopt crashed)
+LINEAR_SOLVERS = ("mumps", "spral", "ma27", "ma57", "ma77", "ma86", "ma97")
 # [smoothing] ranges [m] (and counts): beyond them the sphere sets, the pruning samples or the soft
 # minima take hours or all the memory, or degenerate (a sphere-set target above a link's size)
 SMOOTHING_RANGES = {
     "softmin": (0.0, 0.01), "contact_point_softmin": (0.0, 0.01),
-    "sphere_error": (1e-3, 0.02), "sphere_fine": (1e-4, 0.02),     # a box's two-sided set at 0.5 mm
+    "sphere_error": (2.5e-4, 0.02), "sphere_fine": (1e-4, 0.02),   # a box's two-sided set at 0.5 mm
     # takes minutes (Utah-MIT palm), at 0.1 mm hours; a capsule's inscribed one at 0.1 mm seconds
     "prune_samples": (1, 100_000),
 }
@@ -252,7 +253,7 @@ def _ipopt(t: Table) -> dict:
         if k == "hessian_approximation" and v not in HESSIANS:
             t.fail(k, f"must be one of {', '.join(HESSIANS)}, got {v!r}")
         if k == "linear_solver" and v not in LINEAR_SOLVERS:
-            t.fail(k, f"must be one of {', '.join(LINEAR_SOLVERS)} (the ones this Ipopt loads), got {v!r}")
+            t.fail(k, f"must be one of {', '.join(LINEAR_SOLVERS)} (HSL's ma* need its library), got {v!r}")
         out[k] = v
     check_options(out, t.fail)
     return out

@@ -342,6 +342,12 @@ class NLP:
         p[self.problem.params["x_ref"].start:self.problem.params["x_ref"].stop] = ref
         sol = solver(x0=z, p=p, lbx=st.lbx, ubx=st.ubx, lbg=st.lbg, ubg=st.ubg)
         stats = solver.stats()
+        if str(stats.get("return_status", "")) == "Invalid_Option":   # every start would fail the same way
+            from ..errors import FormulationError
+
+            raise FormulationError(self.formulation.path or "formulation", "ipopt",
+                                   "Ipopt refused an option (Invalid_Option): a linear_solver whose library "
+                                   "(HSL's libhsl) is not installed, or an option value out of its range")
         phases.append({"phase": phase, "status": str(stats.get("return_status", "")),
                        "iterations": iterations_of(stats), "time": time.perf_counter() - t_run})
         return self._result(np.array(sol["x"]).reshape(-1), bool(stats.get("success", False)),
