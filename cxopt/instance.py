@@ -32,8 +32,8 @@ SHAPE_KEYS = {
 }
 PAYLOAD_SHAPES = tuple(k for k in SHAPE_KEYS if k != "plane")
 # an instance's name names files (``cxopt grid``'s default --out, ``cxopt compare``'s outputs): no
-# folder separators, no leading dot ("..", hidden files), nothing a shell would need to quote
-SAFE_NAME = re.compile(r"[A-Za-z0-9_\-][A-Za-z0-9_.\-]*")
+# folder separators, no leading dot ("..", hidden files), no control characters
+SAFE_NAME = re.compile(r"[^./\\\x00-\x1f][^/\\\x00-\x1f]*")   # no folder parts, not hidden
 MAX_FRICTION = 10.0                     # μ above this is no Coulomb coefficient (rubber on rubber is ~1-2)
 MAX_FRICTION_EDGES = 256                # the cone's edges: 8 is the default; beyond, a quality study's cost only
 
@@ -176,7 +176,7 @@ def load_instance(name_or_path: str | Path) -> Instance:
     free, q = _read_joints(top, hand)
     name = top.str("name", path.stem)
     if not SAFE_NAME.fullmatch(name):
-        top.fail("name", f"must be letters, digits, _, - and . (not starting with .), got {name!r}"
+        top.fail("name", f"must not be empty, start with '.', or hold '/', '\\' or control characters, got {name!r}"
                          + ("" if top.has("name") else " (the file's stem)"))
     payloads = tuple(_read_payload(t, path, i) for i, t in enumerate(top.tables("payloads")))
     if not payloads:
