@@ -18,11 +18,11 @@ class HoldParams:
     """Parameters of :func:`cxopt.sim.hold.hold_test` (SI units: m, s, kg, N, rad).
 
     Valid ranges (:data:`RANGES`, checked by :func:`check_params`, e.g. for ``cxopt validate
-    --set``): ``timestep`` in [1e-6, 0.01] s; ``impratio`` in (0, 1e6]; ``noslip_iterations``
+    --set``): ``timestep`` in [1e-6, 0.05] s; ``impratio`` in (0, 1e6]; ``noslip_iterations``
     an integer in [0, 1000]; ``hand_solref`` (time constant [s], damping ratio) both > 0;
     ``hand_solimp`` (dmin, dmax, width [m]) with 0 < dmin <= dmax <= 0.9999 and width > 0;
-    ``condim`` one of 1, 3, 4, 6; ``kp`` > 0; ``force_time`` in (0, 60] s; ``squeeze_time``,
-    ``settle_time`` in [0, 60] s; ``max_displacement``, ``max_rotation_deg`` > 0 (the
+    ``condim`` one of 1, 3, 4, 6; ``kp`` > 0; ``force_time`` in (0, 600] s; ``squeeze_time``,
+    ``settle_time`` in [0, 600] s; ``max_displacement``, ``max_rotation_deg`` > 0 (the
     rotation at most 180°); every other number finite and >= 0.
 
     Simulation
@@ -113,12 +113,12 @@ DIRECTIONS: dict[str, tuple[float, float, float]] = {
 # the valid range of each numeric field: (low, high, low excluded); a tuple field: one per entry
 _POS = (0.0, math.inf, True)
 _NONNEG = (0.0, math.inf, False)
-_TIME = (0.0, 60.0, False)
+_TIME = (0.0, 600.0, False)
 RANGES: dict[str, tuple | list[tuple]] = {
-    "timestep": (1e-6, 0.01, False), "impratio": (0.0, 1e6, True), "noslip_iterations": (0, 1000, False),
+    "timestep": (1e-6, 0.05, False), "impratio": (0.0, 1e6, True), "noslip_iterations": (0, 1000, False),
     "hand_solref": [_POS, _POS],
     "hand_solimp": [(0.0, 0.9999, True), (0.0, 0.9999, True), _POS],   # MuJoCo's dmin, dmax: below 1
-    "kp": _POS, "force_time": (0.0, 60.0, True), "squeeze_time": _TIME, "settle_time": _TIME,
+    "kp": _POS, "force_time": (0.0, 600.0, True), "squeeze_time": _TIME, "settle_time": _TIME,
     "max_displacement": _POS, "max_rotation_deg": (0.0, 180.0, True),
 }
 CONDIMS = (1, 3, 4, 6)   # MuJoCo's contact dimensions
