@@ -254,11 +254,7 @@ def _read_joints(top: Table, hand: HandModel) -> tuple[list[str], np.ndarray]:
     values = joints.table("values", {})
     for name in values.data:
         i = hand.joint_index(name, source=top.path, key=f"joints.values.{name}", error=InstanceError)
-        value = math.radians(values.num(name))
-        if not hand.lower[i] - 1e-12 <= value <= hand.upper[i] + 1e-12:
-            values.fail(name, f"{math.degrees(value):g} deg is outside the joint's limits "
-                              f"[{math.degrees(hand.lower[i]):g}, {math.degrees(hand.upper[i]):g}] deg")
-        q[i] = value
+        q[i] = hand.joint_value(i, values.num(name), top.path, values.key(name), error=InstanceError)
     return [j for j in hand.joint_names if j in set(free)], q
 
 

@@ -18,6 +18,9 @@ from .spec import HandSpec
 from .urdfcheck import check_urdf_xml, mesh_candidates, mesh_link, urdfdom_quiet
 
 
+LIMIT_TOL = 1e-6   # [rad] a joint value read from a file this far outside its limits is clipped, not refused
+
+
 @dataclass(frozen=True)
 class Finger:
     """A chain from the palm to a leaf link.
@@ -192,13 +195,19 @@ class HandModel:
         self.frozen = {}
         for name, deg in spec.frozen_deg.items():
             i = self.joint_index(name, source=spec.source, key=f"frozen.{name}")
-            value = math.radians(deg)
-            if not self.lower[i] - 1e-12 <= value <= self.upper[i] + 1e-12:
-                raise HandError(spec.source, f"frozen.{name}", f"{deg:g} deg is outside the joint's URDF limits "
-                                f"[{math.degrees(self.lower[i]):g}, {math.degrees(self.upper[i]):g}] deg")
-            self.frozen[name] = value
+            self.frozen[name] = self.joint_value(i, deg, spec.source, f"frozen.{name}")
         self.fingers = self._find_fingers()
         self.contact_links = self._contact_links()
+
+    def joint_value(self, i: int, deg: float, source, key: str, error: type = HandError) -> float:
+        """Joint ``i``'s value [rad] for ``deg`` [deg] given in a file: clipped to the URDF limits
+        when within :data:`LIMIT_TOL` of them (a limit rounded when written in degrees), else
+        ``error`` (an InputError class) naming ``source`` and ``key``."""
+        value = math.radians(deg)
+        if not self.lower[i] - LIMIT_TOL <= value <= self.upper[i] + LIMIT_TOL:
+            raise error(source, key, f"{deg:g} deg is outside the joint's URDF limits "
+                                     f"[{math.degrees(self.lower[i]):g}, {math.degrees(self.upper[i]):g}] deg")
+        return float(min(max(value, self.lower[i]), self.upper[i]))
 
     # ------------------------------------------------------------------ structure
     @property
