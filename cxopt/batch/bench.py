@@ -13,7 +13,6 @@ result to the last (pool start-up excluded): overhead per task = workers × time
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import shlex
@@ -22,6 +21,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+from ..cli.parser import OneLineParser
 
 
 def echo_task(task) -> dict:
@@ -106,7 +107,7 @@ def overhead(executor: str, workers: int, n: int) -> dict:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m cxopt.batch.bench", description=__doc__.splitlines()[0])
+    p = OneLineParser(prog="python -m cxopt.batch.bench", description=__doc__.splitlines()[0])
     p.add_argument("--instance", default="paper_utah_mit_sphere")
     p.add_argument("--starts", type=int, default=48)
     p.add_argument("--seed", type=int, default=0)

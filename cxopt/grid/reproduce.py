@@ -10,7 +10,6 @@ dimensions whose counts come closest to the paper's.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import platform
@@ -29,6 +28,7 @@ from .figures import grasp_3d, write_figures
 from .result import grid_grasps
 from .search import GridRun, run_grid
 from .variants import instance_variant
+from ..cli.parser import OneLineParser
 
 INSTANCE = "paper_utah_mit_sphere"
 COMMAND = "python -m cxopt.grid.reproduce"
@@ -322,7 +322,7 @@ def write_page(path: Path, figdir: Path, main: dict, run: GridRun, all_counts: d
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = OneLineParser(prog="python -m cxopt.grid.reproduce", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results/paper_reproduction.md")
     ap.add_argument("--figures", default="results/grid/paper_utah_mit_sphere")
     ap.add_argument("--samples", type=int, default=600)

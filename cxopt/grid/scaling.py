@@ -11,7 +11,6 @@ exceeds the time budget is stopped and reported as such.
 
 from __future__ import annotations
 
-import argparse
 import json
 import platform
 import resource
@@ -19,6 +18,8 @@ import subprocess
 import sys
 import tempfile
 import time
+
+from ..cli.parser import OneLineParser
 from pathlib import Path
 
 COMMAND = "python -m cxopt.grid.scaling"
@@ -230,7 +231,7 @@ def write_page(path: Path, rows: list[dict], budget: float, max_combos: int, tot
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = OneLineParser(prog="python -m cxopt.grid.scaling", description=__doc__.splitlines()[0])
     ap.add_argument("--case")
     ap.add_argument("--resolution", type=int, default=10)
     ap.add_argument("--max-combos", type=int, default=5_000_000)

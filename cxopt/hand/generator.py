@@ -35,6 +35,7 @@ from pathlib import Path
 from typing import Literal, Sequence
 
 import numpy as np
+
 from ..cli.parser import OneLineParser
 
 DATA = Path(__file__).parent / "data"

@@ -19,7 +19,6 @@ other than quality or singularity; duplicates (joints within 0.5°) dropped. For
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import platform
 import sys
@@ -36,6 +35,7 @@ from ..quality.q1 import q1
 from ..sets.verify import Verifier
 from .build import build_nlp, nominal_x
 from .formulation import load_formulation
+from ..cli.parser import OneLineParser
 
 
 def sample_starts(nlp, n: int, seed: int, band: float = 0.015, per_finger: int = 3000):
@@ -195,7 +195,7 @@ def write_report(results: list[dict], path: Path, command: str) -> None:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m cxopt.nlp.surrogate_study", description=__doc__.split("\n")[0])
+    ap = OneLineParser(prog="python -m cxopt.nlp.surrogate_study", description=__doc__.split("\n")[0])
     ap.add_argument("--instances", nargs="*", default=["paper_utah_mit_sphere", "allegro_sphere"])
     ap.add_argument("--grasps", type=int, default=500)
     ap.add_argument("--seed", type=int, default=0)

@@ -11,7 +11,6 @@ starts. Variants: ``exact`` (Ipopt with the exact Hessian, JIT as configured),
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import time
 
@@ -21,6 +20,7 @@ from ..instance import load_instance
 from .build import build_nlp
 from .formulation import load_formulation
 from .surrogate_study import sample_starts
+from ..cli.parser import OneLineParser
 
 
 def _starts(nlp, starts: int, seed: int, starter: str, band: float):
@@ -62,7 +62,7 @@ def measure(instance_name: str, starts: int, variant: str, seed: int = 0, formul
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m cxopt.nlp.timing", description=__doc__.split("\n")[0])
+    ap = OneLineParser(prog="python -m cxopt.nlp.timing", description=__doc__.split("\n")[0])
     ap.add_argument("instances", nargs="+")
     ap.add_argument("--starts", type=int, default=40)
     ap.add_argument("--variants", nargs="*", default=["exact", "nojit", "lbfgs"])
