@@ -18,9 +18,9 @@ import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 from ..cli.parser import OneLineParser
-from pathlib import Path
 
 COMMAND = "python -m cxopt.grid.scaling"
 PITCH = ("proximal", "medial", "distal")
