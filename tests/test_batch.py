@@ -468,7 +468,7 @@ def test_failed_tasks_run_again_on_the_next_run(tmp_path):
                   "--no-progress", "--summary", str(summary)]
     first = subprocess.run(argv + ["--time-limit", "0.001"], capture_output=True, text=True, timeout=300)
     assert first.returncode == 1, first.stderr                # no task of the run finished
-    assert "no task of this run finished" in first.stderr
+    assert "no task of the batch finished" in first.stderr
     assert [d["task"]["status"] for d in read_lines(out)] == ["timeout"] * 2
     again = subprocess.run(argv, capture_output=True, text=True, timeout=300)
     assert again.returncode == 0, again.stderr
@@ -521,7 +521,7 @@ def test_a_worker_refuses_a_task_whose_files_changed_after_the_batch_started(tmp
 
 
 def test_a_run_in_which_every_task_fails_exits_1(tmp_path, monkeypatch, capsys):
-    """As cxopt solve without a verified grasp: no task of this run finished is exit code 1 with
+    """As cxopt solve without a verified grasp: no task of the batch finished is exit code 1 with
     one stderr line; a run with nothing left to do, or with one task done, is 0."""
     monkeypatch.setattr(cxopt.batch, "run_batch", partial(run_batch, fn=fake_task))
     out = tmp_path / "all_fail.jsonl"
@@ -529,9 +529,10 @@ def test_a_run_in_which_every_task_fails_exits_1(tmp_path, monkeypatch, capsys):
     monkeypatch.setenv(faults.ENV, "raise@0,raise@1")
     assert main(argv) == 1
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "no task of this run finished: all 2 failed" in err[0]
+    assert len(err) == 1 and "no task of the batch finished: all 2 failed" in err[0]
     monkeypatch.setenv(faults.ENV, "raise@1")
     assert main(argv) == 0                                     # start 0 done now
+    assert main(argv) == 0                                     # start 1 retried and failing: start 0 is done
     assert main(argv + ["--no-retry-failed"]) == 0             # nothing run
 
 

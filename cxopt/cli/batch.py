@@ -134,8 +134,8 @@ def run(args) -> int:
     if args.summary:
         write_text(args.summary, json.dumps(d, indent=1) + "\n", "--summary")
     print(json.dumps(d, indent=1) if args.json else format_report(report))
-    if report.ran and report.failed == report.ran:     # as cxopt solve without a verified grasp
-        print(f"cxopt batch: no task of this run finished: all {report.ran} failed (error, timeout or crash; "
+    if report.ran and report.failed == report.ran and not report.skipped:   # as cxopt solve without a grasp
+        print(f"cxopt batch: no task of the batch finished: all {report.ran} failed (error, timeout or crash; "
               f"their reasons are in {report.out})", file=sys.stderr)
         return 1
     return 0
