@@ -545,9 +545,8 @@ def test_hold_stats_of_a_validate_file(good, allegro, tmp_path, run_cli, capsys)
     null_q = copy.deepcopy(strong)
     null_q.quality = {**strong.quality, "value": None}
     write_grasps(tmp_path / "g.jsonl", [null_q, weak])
-    assert stats_main([str(tmp_path / "v.json")]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "grasp 0: quality.value: missing or null" in err[0]
+    assert stats_main([str(tmp_path / "v.json")]) == 0           # another planner's grasp: no Q, left out
+    assert "held 0 of 1 (1 tested grasps without a Q left out)" in capsys.readouterr().out
 
 
 def test_validate_cli_errors(good, tmp_path, run_cli):

@@ -29,13 +29,15 @@ from ..cli.parser import OneLineParser
 class HoldStats:
     """Summary of one validate file. ``q_held`` / ``q_dropped``: exact Q of each group;
     ``best_held``: instance → whether its best-Q grasp held; ``failing``: push → dropped grasps
-    failing it; ``depth_gap``: MuJoCo's initial penetration minus the file's, per grasp [m]."""
+    failing it; ``depth_gap``: MuJoCo's initial penetration minus the file's, per grasp [m];
+    ``without_q``: tested grasps without a Q, left out of the rest."""
 
     q_held: list[float] = field(default_factory=list)
     q_dropped: list[float] = field(default_factory=list)
     best_held: dict[str, tuple[bool, float]] = field(default_factory=dict)
     failing: Counter = field(default_factory=Counter)
     depth_gap: list[float] = field(default_factory=list)
+    without_q: int = 0      # tested grasps whose file gives no Q (another planner's): not in the Q statistics
 
     def mann_whitney(self) -> tuple[float, float]:
         """(U of the held group, two-sided p)."""
@@ -110,8 +112,8 @@ def hold_stats(validate_file: str | Path) -> HoldStats:
             r = _record(r, len(grasps), entry["file"], path, f"{where}.records[{k}]")
             g = grasps[r["index"]]
             if g.quality.get("value") is None:
-                raise ResultFileError(grasp_file, f"grasp {r['index']}: quality.value",
-                                      "missing or null: a tested grasp needs its Q")
+                out.without_q += 1
+                continue
             q = float(g.quality["value"])
             (out.q_held if r["passed"] else out.q_dropped).append(q)
             if q > best.get(g.instance, (-np.inf, False))[0]:
@@ -127,7 +129,8 @@ def hold_stats(validate_file: str | Path) -> HoldStats:
 
 def format_stats(s: HoldStats) -> str:
     n = len(s.q_held) + len(s.q_dropped)
-    lines = [f"held {len(s.q_held)} of {n}"]
+    lines = [f"held {len(s.q_held)} of {n}" + (f" ({s.without_q} tested grasps without a Q left out)"
+                                              if s.without_q else "")]
     if s.q_held and s.q_dropped:
         U, p = s.mann_whitney()
         lines.append(f"median Q: held {np.median(s.q_held):.3f}, dropped {np.median(s.q_dropped):.3f}; "
