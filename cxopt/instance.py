@@ -6,7 +6,6 @@ documented in ``instances/README.md``; :func:`load_instance` checks every key.
 
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass
 from functools import cached_property
