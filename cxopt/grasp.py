@@ -17,6 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import ResultFileError
+from .textfile import read_text
 
 SCHEMA = "cxopt.grasp/1"
 # a quaternion read is normalised if its norm is within this of 1 (values rounded to 3-4
@@ -358,14 +359,7 @@ def read_grasps(path: str | Path, allow_empty: bool = True) -> list[Grasp]:
 
 
 def _read(path: Path) -> list[Grasp]:
-    if not path.is_file():
-        raise ResultFileError(path, "", "file not found")
-    try:
-        text = path.read_bytes().decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ResultFileError(path, "", f"not a text file (byte {exc.start} is not UTF-8)") from None
-    except OSError as exc:
-        raise ResultFileError(path, "", f"cannot read ({exc.strerror or exc})") from None
+    text = read_text(path, ResultFileError)
     if path.suffix == ".jsonl":
         out = []
         for n, line in enumerate(text.splitlines(), 1):
@@ -445,7 +439,9 @@ def make_grasp(cfg, contacts: list[Contact], quality: dict, verification: dict, 
                   joints=cfg.joints_by_name, objects=objects, friction=float(inst.friction), contacts=list(contacts),
                   quality=quality, verification=verification, solver=dict(solver), obstacles=obstacles,
                   frame=inst.hand.root)
-    from .sim.squeeze_pose import squeeze_record   # the physics protocol's squeeze (no MuJoCo needed)
+    from .sim.squeeze_pose import (
+        squeeze_record,  # the physics protocol's squeeze (no MuJoCo needed)
+    )
 
     grasp.squeeze = squeeze_record(inst.hand, grasp)
     return grasp

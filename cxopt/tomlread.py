@@ -8,15 +8,15 @@ from pathlib import Path
 from typing import Any
 
 from .errors import InputError
+from .textfile import read_text
 
 
 def load_toml(path: Path, error: type[InputError]) -> dict:
     """Parse a TOML file; a missing or malformed file raises ``error`` naming it."""
-    if not path.is_file():
-        raise error(path, "", "file not found")
+    text = read_text(path, error)
     try:
-        return tomllib.loads(path.read_text())
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
         raise error(path, "", f"not valid TOML ({exc})") from None
 
 

@@ -189,7 +189,7 @@ def test_every_reader_of_a_binary_grasp_file_says_so_in_one_line(tmp_path, capsy
                 lambda: trace_main([str(bad)])):
         assert run() == 2
         err = capsys.readouterr().err.strip().splitlines()
-        assert len(err) == 1 and f"{bad}: not a text file" in err[0]
+        assert len(err) == 1 and f"{bad}: not UTF-8 text" in err[0]
 
 
 @pytest.mark.parametrize("mutate, key", [

@@ -196,7 +196,7 @@ def test_a_binary_file_is_a_result_file_error(tmp_path, name):
     p.write_bytes(b'{"schema": "\xa6\xff\x00"}')
     with pytest.raises(ResultFileError) as err:
         read_grasps(p)
-    assert err.value.key == "" and "not a text file" in err.value.problem and "byte 12 " in err.value.problem
+    assert err.value.key == "" and "not UTF-8 text (byte 0x" in err.value.problem and "on line 1)" in err.value.problem
 
 
 def test_a_nearly_unit_quaternion_is_normalised(tmp_path):

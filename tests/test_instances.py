@@ -301,3 +301,11 @@ def test_a_safe_name_and_the_documented_friction_range_load(write_toml):
     inst = load_instance(write_toml(BASE.replace('name = "t"', 'name = "a-b_c.2"')
                                     + "[contact]\nfriction = 10\n[quality]\nfriction_edges = 64\n"))
     assert (inst.name, inst.friction, inst.friction_edges) == ("a-b_c.2", 10.0, 64)
+
+
+def test_an_instance_file_that_is_not_utf8_names_the_byte_and_line(tmp_path):
+    path = tmp_path / "bin.toml"
+    path.write_bytes(b'name = "t"\n# \xff\n')
+    with pytest.raises(InstanceError) as err:
+        load_instance(path)
+    assert err.value.key == "" and "not UTF-8 text (byte 0xff on line 2)" in err.value.problem

@@ -541,7 +541,7 @@ def test_hold_stats_of_a_validate_file(good, allegro, tmp_path, run_cli, capsys)
         assert len(err) == 1 and f"{bad}: {key}:" in err[0]
     (tmp_path / "bin.json").write_bytes(b'{"files": "\xff"}')
     assert stats_main([str(tmp_path / "bin.json")]) == 2
-    assert "not a text file" in capsys.readouterr().err
+    assert "not UTF-8 text" in capsys.readouterr().err
     null_q = copy.deepcopy(strong)
     null_q.quality = {**strong.quality, "value": None}
     write_grasps(tmp_path / "g.jsonl", [null_q, weak])

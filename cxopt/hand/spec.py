@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import HandError
+from ..textfile import read_text
 from .resources import resolve_package_uri
 
 _KEYS = {"name", "urdf", "root", "contact_links", "fingers", "frozen", "package_dirs", "description"}
@@ -49,19 +50,6 @@ def _str_list(path, key, value, links: bool = False) -> list[str]:
     return list(value)
 
 
-def _read_text(path: Path) -> str:
-    """The file's text (TOML is UTF-8); a HandError naming the file if it is not UTF-8."""
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise HandError(path, "", f"cannot read ({exc.strerror or exc})") from None
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        line = data[:exc.start].count(b"\n") + 1
-        raise HandError(path, "", f"not UTF-8 text (byte 0x{data[exc.start]:02x} on line {line}): "
-                        "a TOML file must be UTF-8") from None
-
 
 def read_hand_spec(path: str | Path) -> HandSpec:
     """Read and validate a hand spec TOML file; raises :class:`HandError` naming the key."""
@@ -69,7 +57,7 @@ def read_hand_spec(path: str | Path) -> HandSpec:
     if not path.is_file():
         raise HandError(path, "", "hand spec file not found")
     try:
-        data = tomllib.loads(_read_text(path))
+        data = tomllib.loads(read_text(path, HandError))
     except tomllib.TOMLDecodeError as exc:
         raise HandError(path, "", f"not valid TOML ({exc})") from None
     unknown = sorted(set(data) - _KEYS)

@@ -20,9 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ..cli.parser import OneLineParser
 from ..errors import CxoptError, ResultFileError
 from ..grasp import read_grasps
-from ..cli.parser import OneLineParser
+from ..textfile import read_text
 
 
 @dataclass
@@ -55,16 +56,11 @@ class HoldStats:
 def _validate_doc(path: Path) -> list:
     """The ``files`` list of a validate file, each entry a dict with ``file`` (a string) and
     ``records`` (a list); ResultFileError otherwise."""
-    if not path.is_file():
-        raise ResultFileError(path, "", "file not found")
+    text = read_text(path, ResultFileError)
     try:
-        doc = json.loads(path.read_bytes().decode("utf-8"))
-    except UnicodeDecodeError as exc:
-        raise ResultFileError(path, "", f"not a text file (byte {exc.start} is not UTF-8)") from None
+        doc = json.loads(text)
     except json.JSONDecodeError as exc:
         raise ResultFileError(path, f"line {exc.lineno}", f"not valid JSON ({exc.msg})") from None
-    except OSError as exc:
-        raise ResultFileError(path, "", f"cannot read ({exc.strerror or exc})") from None
     files = doc.get("files") if isinstance(doc, dict) else None
     if not isinstance(files, list):
         raise ResultFileError(path, "files", "not a cxopt validate file (needs a list 'files')")
