@@ -132,7 +132,7 @@ def _need(d: dict, key: str, types, source: Path, where: str):
     return value
 
 
-def _is_number(x) -> bool:
+def is_number(x) -> bool:
     """``x`` is a finite JSON number (not a boolean)."""
     return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
 
@@ -151,7 +151,7 @@ def _number(d: dict, key: str, source: Path, where: str, unit: str, minimum: flo
 
 def _vector(d: dict, key: str, n: int, source: Path, where: str) -> list[float]:
     v = _need(d, key, list, source, where)
-    if len(v) != n or not all(_is_number(x) for x in v):
+    if len(v) != n or not all(is_number(x) for x in v):
         raise ResultFileError(source, f"{where}{key}", f"must be {n} finite numbers")
     return [float(x) for x in v]
 
@@ -222,7 +222,7 @@ def _quality(d: dict, source: Path, where: str) -> dict:
     """``quality``; its ``value``, when given, a finite number or null (a grasp whose Q could
     not be computed: :func:`_jsonable` writes NaN as null)."""
     quality = _need(d, "quality", dict, source, where)
-    if quality.get("value") is not None and not _is_number(quality["value"]):
+    if quality.get("value") is not None and not is_number(quality["value"]):
         raise ResultFileError(source, f"{where}quality.value", f"must be a finite number or null, got {quality['value']!r}")
     friction_edges(quality, source, where)
     return quality
@@ -246,7 +246,7 @@ def _verification(d: dict, source: Path, where: str) -> dict:
     ver = _need(d, "verification", dict, source, where)
     if "passed" in ver and not isinstance(ver["passed"], bool):
         raise ResultFileError(source, f"{where}verification.passed", f"must be true or false, got {ver['passed']!r}")
-    if ver.get("max_penetration") is not None and not _is_number(ver["max_penetration"]):
+    if ver.get("max_penetration") is not None and not is_number(ver["max_penetration"]):
         raise ResultFileError(source, f"{where}verification.max_penetration",
                               f"must be a finite number [m] or null, got {ver['max_penetration']!r}")
     return ver
@@ -283,9 +283,9 @@ def solid_fields(obj: dict, source=None, w: str = "", with_mass: bool = True) ->
     size = _need(obj, "size", list, source, w)
     if shape in SIZE_COUNTS:
         n = SIZE_COUNTS[shape]
-        if len(size) != n or not all(_is_number(v) and v > 0 for v in size):
+        if len(size) != n or not all(is_number(v) and v > 0 for v in size):
             raise ResultFileError(source, f"{w}size", f"a {shape} needs {n} positive number{'s' if n > 1 else ''} [m], got {size!r}")
-    elif not all(_is_number(v) and v >= 0 for v in size):
+    elif not all(is_number(v) and v >= 0 for v in size):
         raise ResultFileError(source, f"{w}size", f"must be finite numbers >= 0 [m], got {size!r}")
     out = {"size": [float(v) for v in size], "vertices": None, "scale": None}
     if shape == "polytope":
@@ -295,7 +295,7 @@ def solid_fields(obj: dict, source=None, w: str = "", with_mass: bool = True) ->
         out["scale"] = _mesh_scale(obj, source, w)
     if with_mass:
         value = obj.get("mass")
-        if not _is_number(value) or value <= 0:
+        if not is_number(value) or value <= 0:
             raise ResultFileError(source, f"{w}mass", f"must be a positive number [kg], got {value!r}")
     return out
 
@@ -304,7 +304,7 @@ def _vertices(obj: dict, source, w: str) -> np.ndarray:
     """A polytope's ``vertices`` shape=(k, 3) [m]: k >= 4 finite points not all in a plane."""
     V = obj.get("vertices")
     if not isinstance(V, list) or len(V) < 4 or not all(
-            isinstance(p, list) and len(p) == 3 and all(_is_number(x) for x in p) for p in V):
+            isinstance(p, list) and len(p) == 3 and all(is_number(x) for x in p) for p in V):
         raise ResultFileError(source, f"{w}vertices", "a polytope needs at least 4 vertices [[x, y, z], ...] [m]")
     V = np.asarray(V, dtype=float)
     if np.linalg.matrix_rank(V - V.mean(axis=0), tol=1e-9) < 3:
@@ -315,8 +315,8 @@ def _vertices(obj: dict, source, w: str) -> np.ndarray:
 def _mesh_scale(obj: dict, source, w: str) -> np.ndarray:
     """A mesh's ``scale`` shape=(3,): a positive number or 3 of them (1 when left out)."""
     s = obj.get("scale", 1.0)
-    s = [s] * 3 if _is_number(s) else s
-    if not isinstance(s, list) or len(s) != 3 or not all(_is_number(v) and v > 0 for v in s):
+    s = [s] * 3 if is_number(s) else s
+    if not isinstance(s, list) or len(s) != 3 or not all(is_number(v) and v > 0 for v in s):
         raise ResultFileError(source, f"{w}scale", f"must be a positive number or 3 positive numbers, got {obj.get('scale')!r}")
     return np.array(s, dtype=float)
 

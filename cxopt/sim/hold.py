@@ -25,7 +25,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..errors import ResultFileError
-from ..grasp import Grasp, friction_edges
+from ..grasp import Grasp, friction_edges, is_number
 from ._mujoco import import_mujoco
 from .mjcf import SimModel, build_model
 from .params import DIRECTIONS, HoldParams
@@ -168,7 +168,7 @@ def file_squeeze(grasp: Grasp, joints: list[str], source=None, where: str = "") 
                                                                 "2026-12-23 have none): use --set squeeze=balanced")
     for j in joints:
         v = pose.get(j)
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        if not is_number(v):
             raise ResultFileError(source, f"{where}squeeze.joints.{j}", "missing (every movable URDF joint is needed)"
                                   if j not in pose else f"must be a finite number [rad], got {v!r}")
     return np.array([pose[j] for j in joints], dtype=float)

@@ -22,7 +22,7 @@ import numpy as np
 
 from ..cli.parser import OneLineParser
 from ..errors import CxoptError, ResultFileError
-from ..grasp import read_grasps
+from ..grasp import is_number, read_grasps
 from ..textfile import read_text
 
 
@@ -88,7 +88,7 @@ def _record(r, n_grasps: int, named: str, path: Path, where: str) -> dict:
         if not isinstance(x, dict) or not isinstance(x.get("passed"), bool):
             raise ResultFileError(path, f"{where}.directions.{d}", "must be an object with 'passed' (true or false)")
     pen = r.get("penetration")
-    if pen is not None and (not isinstance(pen, (int, float)) or isinstance(pen, bool) or not np.isfinite(pen)):
+    if pen is not None and not is_number(pen):
         raise ResultFileError(path, f"{where}.penetration", f"must be a number [m] or null, got {pen!r}")
     return r
 
