@@ -574,3 +574,12 @@ def test_an_older_line_without_a_digest_still_reads():
     assert line_problem({"task": {"instance": "i", "formulation": "f", "starts": 2, "seed": 0, "index": 1,
                                   "digest": None, "status": "timeout"}}) is None
     assert line_problem({"joints": {}}) is None                # not a task's line: left out of the keys
+
+
+def test_an_out_file_that_is_a_device_is_one_line(tmp_path, capsys):
+    """A --out symlinked to a device (/dev/full: its reads never end) is refused before reading."""
+    out = tmp_path / "full.jsonl"
+    out.symlink_to("/dev/full")
+    assert main(["batch", INSTANCE, "--starts", "1", "--executor", "serial", "--out", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not a regular file" in err[0]

@@ -35,6 +35,8 @@ def read_lines(path: Path, repair: bool = False) -> list[dict]:
     (:func:`line_problem`)."""
     if not path.exists():
         return []
+    if not path.is_file():                   # a folder, or a device (/dev/full reads without end)
+        raise ResultFileError(path, "", "not a regular file: a batch file is read back and appended to")
     data = path.read_bytes()
     lines = data.split(b"\n")
     tail = lines.pop()                       # after the last newline: b"" unless torn
