@@ -15,7 +15,7 @@ from pathlib import Path
 
 from .errors import HandError, ResultFileError
 from .grasp import Grasp
-from .hand.model import read_urdf_tree
+from .hand.model import JOINT_TYPES, read_urdf_tree
 
 # [rad or m]: far above what a solver's bounds and a JSON round trip leave (Ipopt honours the
 # bounds of a converged point exactly; floats print to 17 digits), far below any physical
@@ -34,8 +34,7 @@ def check_grasp_hand(grasp: Grasp, source=None, where: str = "") -> None:
     tree = read_urdf_tree(urdf)
     other = next((j for j, t in tree.joint_type.items() if t not in ("revolute", "prismatic", "fixed")), None)
     if other is not None:          # what HandModel refuses too (the hold test's servos need a range)
-        raise HandError(urdf, f"joint {other}", f"a {tree.joint_type[other]} joint: only revolute and prismatic "
-                                                "joints are supported (give continuous joints limits)")
+        raise HandError(urdf, f"joint {other}", f"a {tree.joint_type[other]} joint: {JOINT_TYPES}")
     if grasp.frame and grasp.frame != tree.root:
         raise ResultFileError(source, f"{where}frame", f"{grasp.frame!r} is not the root link {tree.root!r} of {urdf}")
     for name, value in grasp.joints.items():

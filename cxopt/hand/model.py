@@ -18,6 +18,7 @@ from .spec import HandSpec
 from .urdfcheck import check_urdf_xml, mesh_candidates, mesh_link, urdfdom_quiet
 
 
+JOINT_TYPES = "only revolute and prismatic joints are supported (give continuous joints limits)"
 LIMIT_TOL = 1e-6   # [rad] a joint value read from a file this far outside its limits is clipped, not refused
 
 
@@ -182,8 +183,7 @@ class HandModel:
         self.joint_names: list[str] = []
         for jid in range(1, self.model.njoints):
             if self.model.nqs[jid] != 1:
-                raise HandError(self.urdf_path, f"joint {self.model.names[jid]}",
-                                "only revolute and prismatic joints are supported (give continuous joints limits)")
+                raise HandError(self.urdf_path, f"joint {self.model.names[jid]}", JOINT_TYPES)
             self.joint_names.append(self.model.names[jid])
         if not self.joint_names:
             raise HandError(self.urdf_path, "joint", "no movable joint: a hand needs revolute or prismatic joints")
@@ -307,6 +307,15 @@ class HandModel:
             if lk not in self.links:
                 raise HandError(self.spec.source, "contact_links", f"unknown link {lk!r}")
         return list(self.spec.contact_links)
+
+    def point_jacobian(self, q, link: str, point) -> np.ndarray:
+        """Translational Jacobian shape=(3, nq) [m/rad] at joints ``q`` [rad] of ``point`` [m]
+        (hand root frame) fixed to ``link``."""
+        fid = self.model.getFrameId(link, pin.BODY)
+        data = self.model.createData()
+        J = pin.computeFrameJacobian(self.model, data, np.asarray(q, dtype=float), fid, pin.LOCAL_WORLD_ALIGNED)
+        r = np.asarray(point, dtype=float) - data.oMf[fid].translation
+        return J[:3] - pin.skew(r) @ J[3:]
 
     def neutral(self) -> np.ndarray:
         """A configuration within limits: 0 clipped to the limits, frozen joints at their values."""

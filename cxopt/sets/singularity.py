@@ -87,13 +87,7 @@ class NearSingularity(CXSet):
         cols = [hand.joint_index(j) for j in hand.movable_joints_to(link) if j in self.free]
         if not cols:
             return np.zeros((3, 0))
-        fid = hand.model.getFrameId(link, pin.BODY)
-        data = hand.model.createData()
-        J = pin.computeFrameJacobian(hand.model, data, np.asarray(cfg.q), fid, pin.LOCAL_WORLD_ALIGNED)
-        o = data.oMf[fid].translation
-        r = np.asarray(point) - o
-        Jp = J[:3] - pin.skew(r) @ J[3:]
-        return Jp[:, cols]
+        return hand.point_jacobian(cfg.q, link, point)[:, cols]
 
     def measure(self, cfg, link: str | None = None, point: np.ndarray | None = None) -> float:
         """d_s at ``cfg`` [m^r] of ``point`` on ``link`` (default: :meth:`contact_point`);

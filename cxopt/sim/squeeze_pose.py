@@ -18,15 +18,6 @@ from .params import HoldParams
 from .squeeze import INTERNAL_F_MIN, squeeze_targets
 
 
-def point_jacobian(model, data, link: str, point) -> np.ndarray:
-    """Translational Jacobian shape=(3, nv) of ``point`` [m] (hand root frame), fixed to
-    ``link``, after ``pin.computeJointJacobians`` and ``pin.updateFramePlacements``."""
-    fid = model.getFrameId(link, pin.BODY)
-    J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
-    r = np.asarray(point, float) - data.oMf[fid].translation
-    return J[:3] - pin.skew(r) @ J[3:]
-
-
 def squeeze_record(hand, grasp, params: HoldParams = HoldParams()) -> dict:
     """The grasp file's ``squeeze`` record (README, "Grasp file format") for ``grasp`` on ``hand``
     (a :class:`~cxopt.hand.model.HandModel`):
@@ -46,10 +37,7 @@ def squeeze_record(hand, grasp, params: HoldParams = HoldParams()) -> dict:
     if not (np.all(np.isfinite(pts)) and np.all(np.isfinite(nrm)) and np.all(np.linalg.norm(nrm, axis=1) > 0.5)):
         return {}                      # a degenerate attempt's contacts (a failed solve): no squeeze
     model = hand.model
-    data = model.createData()
     q = np.array([grasp.joints[j] for j in hand.joint_names], float)
-    pin.computeJointJacobians(model, data, q)
-    pin.updateFramePlacements(model, data)
     names = [o["name"] for o in grasp.objects]
     groups = [{"jacobians": [], "normals": [], "points": [], "index": [],
                "center": np.asarray(o["position"], float), "mu": float(grasp.friction),
@@ -59,7 +47,7 @@ def squeeze_record(hand, grasp, params: HoldParams = HoldParams()) -> dict:
             raise HandError(hand.urdf_path, f"link {c.link}", "a contact's link is not a link of this URDF")
         g = groups[names.index(c.object)]
         n = np.asarray(c.normal, float)
-        g["jacobians"].append(point_jacobian(model, data, c.link, c.point))
+        g["jacobians"].append(hand.point_jacobian(q, c.link, c.point))
         g["normals"].append(n / (np.linalg.norm(n) or 1.0))
         g["points"].append(np.asarray(c.point, float))
         g["index"].append(i)
