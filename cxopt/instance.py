@@ -33,6 +33,7 @@ PAYLOAD_SHAPES = tuple(k for k in SHAPE_KEYS if k != "plane")
 # an instance's name names files (``cxopt grid``'s default --out, ``cxopt compare``'s outputs): no
 # folder separators, no leading dot ("..", hidden files), no control characters
 SAFE_NAME = re.compile(r"[^./\\\x00-\x1f][^/\\\x00-\x1f]*")   # no folder parts, not hidden
+MAX_MASS = 1000.0                       # [kg] a payload for a hand; beyond, loads overflow and mean nothing
 MAX_FRICTION = 10.0                     # μ above this is no Coulomb coefficient (rubber on rubber is ~1-2)
 MAX_FRICTION_EDGES = 256                # the cone's edges: 8 is the default; beyond, a quality study's cost only
 
@@ -314,8 +315,11 @@ def _read_payload(t: Table, path: Path, index: int) -> Payload:
     if not name.strip() or name == "hand":
         t.fail("name", f"must not be {name!r} (an obstacle's frame = \"hand\" is the hand's root)"
                if name == "hand" else "must not be empty")
+    mass = t.num("mass", 0.1, positive=True)
+    if mass > MAX_MASS:
+        t.fail("mass", f"must be at most {MAX_MASS:g} kg (a payload for a hand), got {mass:g}")
     return Payload(name=name, shape=shape,
-                   mass=t.num("mass", 0.1, positive=True), position=position, quaternion=_orientation(t),
+                   mass=mass, position=position, quaternion=_orientation(t),
                    free_position=free_pos, free_rotation="rotation" in free,
                    position_lower=lower, position_upper=upper)
 

@@ -203,7 +203,7 @@ def test_budget_stops_the_grid_with_a_one_line_error(capsys):
     with pytest.raises(GridTooLarge) as e:
         run_grid(inst, [10] * 4, max_combos=10)
     assert dict(e.value.stages)["boundary thumb"] > 0       # what was done before stopping
-    assert main(["grid", "paper_utah_mit_sphere", "--max-cells", "50", "--no-figures"]) == 1
+    assert main(["grid", "paper_utah_mit_sphere", "--max-cells", "50", "--no-figures"]) == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
 
 
@@ -303,6 +303,6 @@ def test_forecast_durations_read_naturally():
 
 
 def test_a_grid_over_the_cell_budget_names_the_resolution_and_the_budget(capsys):
-    assert main(["grid", "paper_utah_mit_sphere", "--resolution", "100000", "--no-figures", "--quiet"]) == 1
+    assert main(["grid", "paper_utah_mit_sphere", "--resolution", "100000", "--no-figures", "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "at --resolution 100000" in err[0] and "raise --max-cells" in err[0]

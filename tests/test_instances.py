@@ -91,6 +91,8 @@ def test_base_is_valid(write_toml):
     (lambda s: s + "[contact]\nfriction = 10.5\n", "contact.friction"),
     (lambda s: s + "[quality]\nfriction_edges = 1000000000\n", "quality.friction_edges"),
     (lambda s: s + "[quality]\nfriction_edges = 257\n", "quality.friction_edges"),
+    (lambda s: s + "mass = 1e300\n", "payloads[0].mass"),                                # loads overflow
+    (lambda s: s + "mass = 1001\n", "payloads[0].mass"),
     # names that would write files outside --out (cxopt grid, cxopt compare)
     (lambda s: s.replace('name = "t"', 'name = "../../escaped"'), "name"),
     (lambda s: s.replace('name = "t"', 'name = "sub/evil"'), "name"),

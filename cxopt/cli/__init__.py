@@ -48,7 +48,7 @@ def main(argv: list[str] | None = None) -> int:
         return exc.exit_code
     except CxoptError as exc:
         print(f"cxopt {args.command}: error: {exc}", file=sys.stderr)
-        return 1
+        return getattr(exc, "exit_code", 1)
     except KeyboardInterrupt:
         print(f"cxopt {args.command}: interrupted", file=sys.stderr)
         return 130

@@ -43,7 +43,10 @@ SET_MODES = ("all", "paper")
 
 class GridTooLarge(CxoptError):
     """The requested grid exceeds the cell or combination budget; ``stages``, ``subspaces`` and
-    ``times`` hold what was done before stopping."""
+    ``times`` hold what was done before stopping. The command line asked for it (``--resolution``
+    against ``--max-cells`` / ``--max-combos``), so the CLI exits with 2 as for other bad input."""
+
+    exit_code = 2
 
     def __init__(self, message: str, stages=None, subspaces=None, times=None):
         super().__init__(message)
