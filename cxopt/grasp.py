@@ -56,6 +56,10 @@ class Grasp:
     root frame. ``frame``: the name of that root link of the URDF (every pose and point of the
     file is in its frame). ``squeeze``: the joint targets the hold test presses the grasp with
     (:func:`cxopt.sim.squeeze_pose.squeeze_record`; ``{}`` in files written before 2026-12-23).
+    ``hand_urdf_sha256``: SHA-256 (hex) of the URDF file the grasp was made with; ``pregrasp``:
+    the open hand a replay may approach from, checked on exact geometry
+    (:func:`cxopt.sim.pregrasp.pregrasp_record`; verified grasps only, ``{}`` otherwise). Files
+    written before the night of 2026-12-23 have neither ("" and ``{}``).
     """
 
     instance: str
@@ -72,6 +76,8 @@ class Grasp:
     obstacles: list[dict[str, Any]] = field(default_factory=list)
     frame: str = ""
     squeeze: dict[str, Any] = field(default_factory=dict)
+    pregrasp: dict[str, Any] = field(default_factory=dict)
+    hand_urdf_sha256: str = ""
 
     @property
     def verified(self) -> bool:
@@ -84,7 +90,7 @@ class Grasp:
     def to_dict(self, relative_to: Path | None = None) -> dict[str, Any]:
         """JSON-ready dict; ``hand_urdf`` and mesh paths relative to ``relative_to`` when given."""
         fields = asdict(self)
-        first = ("instance", "hand", "hand_urdf", "frame", "joints", "objects", "obstacles")
+        first = ("instance", "hand", "hand_urdf", "hand_urdf_sha256", "frame", "joints", "objects", "obstacles")
         d = {"schema": SCHEMA, **{k: fields[k] for k in first}, **{k: v for k, v in fields.items() if k not in first}}
         if relative_to is not None:
             d["hand_urdf"] = _rel(d["hand_urdf"], relative_to)
@@ -187,7 +193,34 @@ def _parse(d: Any, source: Path, where: str) -> Grasp:
                  solver=_need(d, "solver", dict, source, where),
                  loads=d.get("loads", {}) if isinstance(d.get("loads", {}), dict) else {},
                  squeeze=_need(d, "squeeze", dict, source, where) if "squeeze" in d else {},
+                 pregrasp=_pregrasp(d, source, where), hand_urdf_sha256=_sha(d, source, where),
                  obstacles=obstacles, frame=_need(d, "frame", str, source, where) if "frame" in d else "")
+
+
+def _sha(d: dict, source: Path, where: str) -> str:
+    """The optional ``hand_urdf_sha256``: 64 lowercase hex digits ("" or absent: not recorded)."""
+    if "hand_urdf_sha256" not in d:
+        return ""
+    v = _need(d, "hand_urdf_sha256", str, source, where)
+    if v and len(v) != 64 or any(c not in "0123456789abcdef" for c in v):
+        raise ResultFileError(source, f"{where}hand_urdf_sha256", "must be 64 lowercase hex digits (SHA-256)")
+    return v
+
+
+def _pregrasp(d: dict, source: Path, where: str) -> dict:
+    """The optional ``pregrasp`` record: an object whose ``joints``, when not null, name finite
+    numbers [rad] (what a replay reads of it)."""
+    if "pregrasp" not in d:
+        return {}
+    rec = _need(d, "pregrasp", dict, source, where)
+    joints = rec.get("joints")
+    if joints is not None:
+        if not isinstance(joints, dict):
+            raise ResultFileError(source, f"{where}pregrasp.joints", "must be an object of joint values [rad] or null")
+        for k, v in joints.items():
+            if not is_number(v):
+                raise ResultFileError(source, f"{where}pregrasp.joints.{k}", "must be a finite number [rad]")
+    return rec
 
 
 def _unique_names(objects: list[dict], obstacles: list[dict], source: Path, where: str) -> list[str]:
@@ -435,7 +468,10 @@ def make_grasp(cfg, contacts: list[Contact], quality: dict, verification: dict, 
     verification = {**verification, "tolerances": {
         "penetration": th.penetration_tolerance, "contact": th.contact_tolerance, "self_margin": th.self_margin,
         "singularity_min": th.singularity_min, "q_min": th.q_min}}
+    from .grasp_hand import urdf_sha256
+
     grasp = Grasp(instance=inst.name, hand=inst.hand.name, hand_urdf=str(inst.hand.urdf_path),
+                  hand_urdf_sha256=urdf_sha256(inst.hand.urdf_path),
                   joints=cfg.joints_by_name, objects=objects, friction=float(inst.friction), contacts=list(contacts),
                   quality=quality, verification=verification, solver=dict(solver), obstacles=obstacles,
                   frame=inst.hand.root)

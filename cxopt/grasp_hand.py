@@ -11,6 +11,8 @@ simulation, ``cxopt show`` on every grasp it draws.
 
 from __future__ import annotations
 
+import hashlib
+from functools import lru_cache
 from pathlib import Path
 
 from .errors import HandError, ResultFileError
@@ -21,6 +23,40 @@ from .hand.model import JOINT_TYPES, read_urdf_tree
 # bounds of a converged point exactly; floats print to 17 digits), far below any physical
 # effect (1e-6 rad is 0.06 millidegree), so only a grasp that is really out of range fails
 JOINT_LIMIT_TOL = 1e-6
+
+
+@lru_cache(maxsize=32)
+def _sha256(path: str, mtime_ns: int, size: int) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def urdf_sha256(path) -> str:
+    """SHA-256 (hex) of a URDF file's bytes: ``hand_urdf_sha256`` of the grasps made with it."""
+    st = Path(path).stat()
+    return _sha256(str(Path(path).resolve()), st.st_mtime_ns, st.st_size)
+
+
+def urdf_differs(grasp: Grasp) -> bool:
+    """The file's ``hand_urdf_sha256`` is set and is not that of the URDF at ``hand_urdf`` now
+    (another version of the hand, or another hand's file under the same path)."""
+    return bool(grasp.hand_urdf_sha256) and Path(grasp.hand_urdf).is_file() and \
+        urdf_sha256(grasp.hand_urdf) != grasp.hand_urdf_sha256
+
+
+def urdf_warning(grasps: list[Grasp], indices, source) -> str:
+    """One line for the CLI when any of ``grasps[indices]`` was made with another URDF than the
+    one at its ``hand_urdf`` ("" when none): the replay uses the file at that path."""
+    bad = [i for i in indices if urdf_differs(grasps[i])]
+    if not bad:
+        return ""
+    if len(grasps) == 1:
+        which = "its grasp was"
+    elif len(bad) == 1:
+        which = f"grasp {bad[0]} was"
+    else:
+        which = f"{len(bad)} of its grasps (first: grasp {bad[0]}) were"
+    return (f"{source}: hand_urdf_sha256: {which} made with another URDF than the one now at "
+            f"{grasps[bad[0]].hand_urdf} (a different SHA-256); that file is used")
 
 
 def check_grasp_hand(grasp: Grasp, source=None, where: str = "") -> None:

@@ -80,6 +80,11 @@ def test_single_grasp_is_one_object(tmp_path):
     (lambda d: d["quality"].update(friction_edges=10**6), "quality.friction_edges"),
     (lambda d: d["quality"].update(friction_edges=2), "quality.friction_edges"),
     (lambda d: d.update(squeeze=[]), "squeeze"),
+    (lambda d: d.update(pregrasp=[]), "pregrasp"),
+    (lambda d: d.update(pregrasp={"joints": [0.1]}), "pregrasp.joints"),
+    (lambda d: d.update(pregrasp={"joints": {"joint_0.0": "open"}}), "pregrasp.joints.joint_0.0"),
+    (lambda d: d.update(hand_urdf_sha256="abc"), "hand_urdf_sha256"),
+    (lambda d: d.update(hand_urdf_sha256=7), "hand_urdf_sha256"),
 ])
 def test_bad_grasp_file(tmp_path, mutate, key):
     d = _grasp("allegro_sphere_table").to_dict()
@@ -230,6 +235,34 @@ def test_a_file_without_grasps_reads_empty_or_fails_when_grasps_are_needed(tmp_p
     assert read_grasps(p) == []
     with pytest.raises(ResultFileError, match="no grasps in the file"):
         read_grasps(p, allow_empty=False)
+
+
+def test_the_file_names_its_urdfs_hash_and_the_cli_warns_when_the_urdf_differs(tmp_path, capsys):
+    """``hand_urdf_sha256`` is the SHA-256 of the URDF's bytes; ``cxopt show`` (as ``cxopt
+    validate``) says in one line when the file at ``hand_urdf`` is another, and goes on."""
+    import hashlib
+    from pathlib import Path
+
+    from cxopt.cli import main
+    from cxopt.grasp_hand import urdf_differs, urdf_warning
+
+    g = _grasp("allegro_sphere")
+    assert g.hand_urdf_sha256 == hashlib.sha256(Path(g.hand_urdf).read_bytes()).hexdigest()
+    assert not urdf_differs(g) and urdf_warning([g], [0], "f.json") == ""
+    path = write_grasps(tmp_path / "g.json", [g])
+    assert read_grasps(path)[0].hand_urdf_sha256 == g.hand_urdf_sha256
+    d = g.to_dict()
+    d["hand_urdf_sha256"] = "0" * 64
+    path.write_text(json.dumps(d))
+    other = read_grasps(path)
+    assert urdf_differs(other[0])
+    pytest.importorskip("matplotlib")
+    assert main(["show", str(path), "--out", str(tmp_path / "g.png")]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "hand_urdf_sha256: its grasp was made with another URDF" in err[0]
+    d.pop("hand_urdf_sha256")
+    path.write_text(json.dumps(d))
+    assert read_grasps(path)[0].hand_urdf_sha256 == "" and not urdf_differs(read_grasps(path)[0])
 
 
 def test_readme_lists_every_field_a_file_has():

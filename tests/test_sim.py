@@ -415,6 +415,32 @@ def test_the_files_squeeze_pose_drives_the_test_when_asked(good, tmp_path, run_c
     assert "grasp 0" not in err.replace("grasp 1", "")            # refused before simulating grasp 0
 
 
+def test_an_approach_from_the_pregrasp_closes_the_hand_first(good, tmp_path, run_cli):
+    """``approach=pregrasp`` starts the hand at the file's open pregrasp pose and closes it to the
+    grasp before the squeeze: an Allegro ball grasp still holds, having moved the ball no more
+    than the squeeze does; ``cxopt validate`` skips and counts the grasps without a pregrasp, and
+    a file with none is one line, exit 2."""
+    from cxopt.grasp import read_grasps
+    from cxopt.sim.hold import settle
+
+    grasps = read_grasps(REPO / "results" / "physics" / "solver_allegro_sphere.jsonl")
+    g = next(x for x in grasps if x.pregrasp.get("joints"))
+    st, first = settle(g, HoldParams(approach="pregrasp"))
+    q_open = np.array([g.pregrasp["joints"][j] for j in st.sm.joints])
+    assert np.max(np.abs(q_open - st.sm.q0)) > 0.01                   # it did start open
+    mine, theirs = hold_test(g, HoldParams(approach="pregrasp")), hold_test(g)
+    assert mine.status == theirs.status == "held"
+    assert mine.settle_displacement < 2e-3
+    without = copy.deepcopy(g)
+    without.pregrasp = {**g.pregrasp, "joints": None, "reason": "at a 2.5 mm retreat: test"}
+    path = write_grasps(tmp_path / "g.jsonl", [without, g])
+    code, out, _ = run_cli("validate", path, "--set", "approach=pregrasp", "--json")
+    doc = json.loads(out)["files"][0]
+    assert code == 0 and [r["index"] for r in doc["records"]] == [1] and doc["skipped"]["no_pregrasp"] == 1
+    code, _, err = run_cli("validate", write_grasps(tmp_path / "none.jsonl", [without]), "--set", "approach=pregrasp")
+    assert code == 2 and "pregrasp" in err and len(err.strip().splitlines()) == 1
+
+
 def test_validate_cli(good, tmp_path, run_cli):
     path = write_grasps(tmp_path / "g.jsonl", [good])
     code, out, _ = run_cli("validate", path, "--json", "--out", tmp_path / "v.json", "--figure", tmp_path / "s.png")
@@ -447,7 +473,7 @@ def test_validate_skips_task_errors_of_a_batch_file(good, tmp_path, run_cli):
     assert code == 0
     (f,) = json.loads(out)["files"]
     assert [r["index"] for r in f["records"]] == [0, 3] and {r["status"] for r in f["records"]} == {"held"}
-    assert f["skipped"] == {"task_errors": 1, "superseded": 1}
+    assert f["skipped"] == {"task_errors": 1, "superseded": 1, "no_pregrasp": 0}
     assert f["summary"]["total"]["grasps"] == 2 and "dropped" not in f["summary"]["total"]["statuses"]
     assert "grasp 1 " not in err and "grasp 2 " not in err
     code, out, err = run_cli("validate", path, "--index", "1", "--quiet")   # as cxopt show: no grasp there

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from ..errors import InputError
 from ..grasp import read_grasps
-from ..grasp_hand import check_grasp_hand
+from ..grasp_hand import check_grasp_hand, urdf_warning
 from .outputs import check_file, writing
 
 
@@ -52,6 +53,8 @@ def run(args) -> int:
             raise InputError(args.result, "", "no grasps in the file (only batch task errors)")
     for i in indices:                   # what needs the URDF, before the first picture
         check_grasp_hand(grasps[i], args.result, f"grasp {i}: " if len(grasps) > 1 else "")
+    if note := urdf_warning(grasps, indices, args.result):
+        print(f"cxopt show: warning: {note}", file=sys.stderr)
     if args.slice:
         from ..viz.slices import slice_picture
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..grasp import read_grasps
-from ..grasp_hand import check_grasp_hand
+from ..grasp_hand import check_grasp_hand, urdf_warning
 from .outputs import check_file, write_text, writing
 from .table import format_table
 
@@ -49,7 +49,8 @@ def _fmt(x: float, scale: float = 1.0, digits: int = 1) -> str:
 
 def _skipped_text(skipped: dict[str, int]) -> str:
     """``2 task errors, 1 superseded record skipped`` (empty when nothing was)."""
-    words = {"task_errors": ("task error", "task errors"), "superseded": ("superseded record", "superseded records")}
+    words = {"task_errors": ("task error", "task errors"), "superseded": ("superseded record", "superseded records"),
+             "no_pregrasp": ("grasp without a pregrasp pose", "grasps without a pregrasp pose")}
     parts = [f"{n} {words[k][n != 1]}" for k, n in skipped.items() if n]
     return ", ".join(parts) + " skipped" if parts else ""
 
@@ -57,7 +58,7 @@ def _skipped_text(skipped: dict[str, int]) -> str:
 def run(args) -> int:
     from ..batch.skip import SUPERSEDED, TASK_ERROR, skipped_lines
     from ..sim._mujoco import import_mujoco
-    from ..sim.hold import file_squeeze
+    from ..sim.hold import file_pregrasp, file_squeeze
     from ..sim.batch import params_with, summarize, validate_grasps
 
     params = params_with(args.overrides)
@@ -74,18 +75,30 @@ def run(args) -> int:
             indices = list(args.index)
         skip = skipped_lines(path)             # a batch file's task-error placeholders: no grasp to test
         skipped = {name: sum(skip.get(i) == why for i in indices)
-                   for name, why in (("task_errors", TASK_ERROR), ("superseded", SUPERSEDED))}
+                   for name, why in (("task_errors", TASK_ERROR), ("superseded", SUPERSEDED))} | {"no_pregrasp": 0}
         indices = [i for i in indices if i not in skip]
         if not indices:                 # as cxopt show: a file of task errors only has nothing to test
             empty.append(InputError(path, "", f"no grasp left to test ({_skipped_text(skipped)})"))
             continue
         if args.verified_only:
             indices = [i for i in indices if grasps[i].verified]
+        if params.approach == "pregrasp":     # a grasp the file gives no open hand for cannot approach
+            opened = [i for i in indices if isinstance(grasps[i].pregrasp.get("joints"), dict)]
+            skipped["no_pregrasp"] = len(indices) - len(opened)
+            indices = opened
+            if not indices:
+                empty.append(InputError(path, "pregrasp", f"no grasp with a pregrasp pose to approach from "
+                                                          f"({_skipped_text(skipped)})"))
+                continue
         for i in indices:               # what needs the URDF (and the file's squeeze), before the first simulation
             where = f"grasp {i}: " if len(grasps) > 1 else ""
             check_grasp_hand(grasps[i], path, where)
             if params.squeeze == "file":
                 file_squeeze(grasps[i], list(grasps[i].joints), path, where)
+            if params.approach == "pregrasp":
+                file_pregrasp(grasps[i], list(grasps[i].joints), path, where)
+        if note := urdf_warning(grasps, indices, path):
+            print(f"cxopt validate: warning: {note}", file=sys.stderr)
         files.append((path, grasps, indices, skipped))
     if empty and not files:             # nothing to test in any file
         raise empty[0]

@@ -11,6 +11,7 @@ from ..cxspace import CXSpace
 from ..grasp import Grasp, make_grasp
 from ..sets.contacts import as_contacts
 from ..sets.verify import Verifier
+from ..sim.pregrasp import PregraspChecker, pregrasp_record
 from .search import GridRun
 
 
@@ -19,6 +20,7 @@ def grid_grasps(run: GridRun, top: int | None = 10, total_time: float | None = N
     inst = run.instance
     space = CXSpace(inst)
     verifier = Verifier(inst)
+    checker = PregraspChecker(inst)
     order = run.order if top is None else run.order[:top]
     res = run.axes.counts
     out = []
@@ -26,11 +28,14 @@ def grid_grasps(run: GridRun, top: int | None = 10, total_time: float | None = N
         cand = int(run.survivors[s_i])
         cfg = space.point(run.x_of(cand))
         ver = verifier.verify(cfg)
+        contacts = as_contacts(inst, ver.contacts)
         out.append(make_grasp(
-            cfg, as_contacts(inst, ver.contacts),
+            cfg, contacts,
             quality={"measure": inst.quality_measure, "value": float(run.quality[s_i])},
             verification=ver.to_dict(),
             solver={"method": "grid", "resolution": res[0] if len(set(res)) == 1 else list(res),
                     "sets": run.sets_mode, "rank": rank, "candidate": cand,
                     "time": float(total_time if total_time is not None else sum(run.times.values()))}))
+        if ver.passed:
+            out[-1].pregrasp = pregrasp_record(cfg, contacts, checker)
     return out

@@ -39,6 +39,7 @@ from ..nlp.formulation import Formulation, load_formulation
 from ..sets import as_contacts, hand_parts
 from ..sets.parts import PALM
 from ..sets.verify import Verifier
+from ..sim.pregrasp import PregraspChecker, pregrasp_record
 from .distinct import grasp_point, representatives
 from .loads import grasp_loads
 from .warmstart import WarmStart, WarmStarter, WarmStartSettings
@@ -147,6 +148,10 @@ class Pipeline:
     @cached_property
     def verifier(self) -> Verifier:
         return Verifier(self.instance)
+
+    @cached_property
+    def pregrasp_checker(self) -> PregraspChecker:
+        return PregraspChecker(self.instance)
 
     @cached_property
     def space(self) -> CXSpace:
@@ -285,14 +290,15 @@ class Pipeline:
                        reasons, float(ver.quality), float(w.score), grasp, time.perf_counter() - t0, cfg)
 
     def add_loads(self, a: Attempt) -> None:
-        """The contact loads of a verified attempt, into its grasp record (its ``verify_time``
-        counts them)."""
+        """The contact loads and the pregrasp pose of a verified attempt, into its grasp record
+        (its ``verify_time`` counts them)."""
         if not a.verified:
             return
         t0 = time.perf_counter()
         # verified: with the 6-D measure every payload's Q1 > 0 on the grasp's contacts
         a.grasp.loads = grasp_loads(self.instance, a.configuration, a.grasp.contacts,
                                     force_closure=self.instance.quality_measure == "q1")
+        a.grasp.pregrasp = pregrasp_record(a.configuration, a.grasp.contacts, self.pregrasp_checker)
         a.verify_time += time.perf_counter() - t0
 
 

@@ -12,7 +12,7 @@ from .hold import hold_test
 from .params import HoldParams, check_params
 from .squeeze import SQUEEZE_KINDS
 
-STRING_CHOICES = {"squeeze": (*SQUEEZE_KINDS, "file")}   # the HoldParams fields that take a name
+STRING_CHOICES = {"squeeze": (*SQUEEZE_KINDS, "file"), "approach": ("none", "pregrasp")}   # the HoldParams fields that take a name
 
 
 def finite_or_none(x):
@@ -74,7 +74,7 @@ def summarize(records: list[dict]) -> dict:
 def params_with(overrides: list[str], source: str = "--set") -> HoldParams:
     """:class:`HoldParams` with ``KEY=VALUE`` overrides (numbers, true/false for flags,
     comma-separated numbers for the contact softness, e.g. ``hand_solref=0.01,1``, a name for
-    ``squeeze``: ``balanced`` or ``normals``), each within its range (:func:`check_params`);
+    ``squeeze``: ``balanced``, ``normals`` or ``file``, and for ``approach``: ``none`` or ``pregrasp``), each within its range (:func:`check_params`);
     :class:`InputError` (``source``, the key) otherwise."""
     kinds = {f.name: f.type for f in fields(HoldParams)}
     defaults = HoldParams()

@@ -3,7 +3,8 @@
 1. Build the MuJoCo model (:func:`cxopt.sim.mjcf.build_model`): hand root fixed, every joint a
    position servo targeting the grasp's joint values, each payload a free body at its pose.
 2. Reject the grasp if a hand geom penetrates a payload deeper than ``max_penetration``.
-3. Squeeze: ramp the targets to q + Δq, then settle. Δq presses the grasp's contacts
+3. With ``approach="pregrasp"``, first the hand is set open at the file's pregrasp pose and its
+   targets ramped to the grasp's joints. Squeeze: ramp the targets to q + Δq, then settle. Δq presses the grasp's contacts
    ``squeeze_depth`` into the payload on average, along the grasp's internal forces (balanced:
    no net wrench on the payload) or along the contact normals (:mod:`cxopt.sim.squeeze`); or
    the targets are the file's own squeeze pose (``squeeze="file"``).
@@ -174,6 +175,19 @@ def file_squeeze(grasp: Grasp, joints: list[str], source=None, where: str = "") 
     return np.array([pose[j] for j in joints], dtype=float)
 
 
+def file_pregrasp(grasp: Grasp, joints: list[str], source=None, where: str = "") -> np.ndarray:
+    """The grasp file's pregrasp pose [rad] in the order of ``joints`` (``pregrasp.joints``);
+    ResultFileError naming ``where`` + the key when the file has none for this grasp."""
+    pose = grasp.pregrasp.get("joints")
+    if not isinstance(pose, dict):
+        why = grasp.pregrasp.get("reason") or "files before the night of 2026-12-23 and unverified grasps have none"
+        raise ResultFileError(source, f"{where}pregrasp.joints", f"no pregrasp pose ({why}): use --set approach=none")
+    missing = next((j for j in joints if j not in pose), None)
+    if missing is not None:
+        raise ResultFileError(source, f"{where}pregrasp.joints.{missing}", "missing (every movable URDF joint is needed)")
+    return np.array([pose[j] for j in joints], dtype=float)
+
+
 class Settled:
     """The model after the squeeze and settle: ``sm``, ``data`` (its state), ``ref`` the qpos of
     the grasp file, ``state`` that state for :func:`push` to restart from."""
@@ -215,6 +229,15 @@ def settle(grasp: Grasp, params: HoldParams = HoldParams(),
     else:
         dq, how = squeeze_delta(mujoco, sm, d, contacts, grasp, params, source)
         target = clip(sm.q0 + dq)
+    if params.approach == "pregrasp":          # start open, close to the grasp, then squeeze
+        open_q = file_pregrasp(grasp, sm.joints, source)
+        d.qpos[sm.qadr] = open_q
+        d.qvel[:] = 0.0
+        mujoco.mj_forward(m, d)
+        n_ramp = max(1, round(params.approach_time / params.timestep))
+        for k in range(1, n_ramp + 1):
+            d.ctrl[:] = clip(open_q + (sm.q0 - open_q) * (k / n_ramp))
+            mujoco.mj_step(m, d)
     n_ramp = max(1, round(params.squeeze_time / params.timestep))
     for k in range(1, n_ramp + 1):
         d.ctrl[:] = clip(sm.q0 + (target - sm.q0) * (k / n_ramp))

@@ -22,7 +22,7 @@ class HoldParams:
     an integer in [0, 1000]; ``hand_solref`` (time constant [s], damping ratio) both > 0;
     ``hand_solimp`` (dmin, dmax, width [m]) with 0 < dmin <= dmax <= 0.9999 and width > 0;
     ``condim`` one of 1, 3, 4, 6; ``kp`` > 0; ``force_time`` in (0, 600] s; ``squeeze_time``,
-    ``settle_time`` in [0, 600] s; ``max_displacement``, ``max_rotation_deg`` > 0 (the
+    ``settle_time``, ``approach_time`` in [0, 600] s; ``max_displacement``, ``max_rotation_deg`` > 0 (the
     rotation at most 180°); every other number finite and >= 0.
 
     Simulation
@@ -63,6 +63,11 @@ class HoldParams:
             the payload, on average over its contacts (along the inward normals).
         contact_margin: when the grasp file lists no contacts, hand geoms within this distance
             of a payload at the start are taken as the contacts [m].
+        approach: where the hand starts: ``"none"`` at the grasp itself (cxopt's protocol), or
+            ``"pregrasp"`` at the grasp file's pregrasp pose (its ``pregrasp.joints``, the open
+            hand, payloads at the grasp's poses), the targets then ramped to the grasp over
+            ``approach_time`` before the squeeze (DexGraspBench's pregrasp → grasp → squeeze).
+        approach_time: ramp time of the targets from the pregrasp to the grasp [s].
         squeeze_time: ramp time of the targets from the grasp to the squeeze [s].
         settle_time: time held after the ramp, before any external force [s].
         force_factor: external force magnitude = force_factor · m [N] (m the payload mass [kg]).
@@ -91,6 +96,8 @@ class HoldParams:
     squeeze: str = "balanced"
     squeeze_depth: float = 0.003
     contact_margin: float = 0.002
+    approach: str = "none"
+    approach_time: float = 0.2
     squeeze_time: float = 0.2
     settle_time: float = 0.5
     force_factor: float = 10.0
@@ -119,6 +126,7 @@ RANGES: dict[str, tuple | list[tuple]] = {
     "hand_solref": [_POS, _POS],
     "hand_solimp": [(0.0, 0.9999, True), (0.0, 0.9999, True), _POS],   # MuJoCo's dmin, dmax: below 1
     "kp": _POS, "force_time": (0.0, 600.0, True), "squeeze_time": _TIME, "settle_time": _TIME,
+    "approach_time": _TIME,
     "max_displacement": _POS, "max_rotation_deg": (0.0, 180.0, True),
 }
 CONDIMS = (1, 3, 4, 6)   # MuJoCo's contact dimensions

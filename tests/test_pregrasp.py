@@ -1,0 +1,95 @@
+"""The pregrasp pose (cxopt.sim.pregrasp): open, clear of the payload, collision-free on the way."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cxopt.compare.metrics import configuration_of
+from cxopt.configuration import Configuration
+from cxopt.errors import ResultFileError
+from cxopt.grasp import Contact, read_grasps
+from cxopt.instance import load_instance
+from cxopt.sets.verify import Verifier
+from cxopt.sim.pregrasp import PATH, RETREAT, PregraspChecker, pregrasp_record
+
+REPO = Path(__file__).resolve().parents[1]
+FILES = ["solver_allegro_sphere.jsonl", "solver_paper_utah_mit_sphere.jsonl", "solver_utah_mit_box.jsonl"]
+
+
+def _exact_faults(inst, q, poses, retreating, clearance):
+    """An independent check of a pose with the verifier's own sets: penetration, self-collision,
+    obstacles, and how far the retreating links are (None on the path)."""
+    cfg = Configuration(inst, q, poses)
+    ver = Verifier(inst).verify(cfg)
+    bad = [k for k in ver.kinds if k in ("self_collision", "collision", "joint_limits")]
+    if ver.max_penetration > inst.thresholds.penetration_tolerance:
+        bad.append("penetration")
+    if clearance is not None:
+        near = [d.distance for d in Verifier(inst).finder.distances(cfg) if d.link in retreating]
+        if min(near) < clearance:
+            bad.append("clearance")
+    return bad
+
+
+@pytest.mark.parametrize("name", FILES)
+def test_the_committed_pregrasps_are_open_and_collision_free(name):
+    """Each committed grasp's pregrasp, re-checked on exact geometry by the verifier: its
+    retreating contact links at least retreat/2 from the payload, and there and on the path to
+    the grasp no penetration, self-collision or obstacle contact; the record is what the code
+    computes now."""
+    grasps = read_grasps(REPO / "results" / "physics" / name)
+    inst = load_instance(grasps[0].instance)
+    checker = PregraspChecker(inst)
+    opened = 0
+    for g in grasps:
+        rec = g.pregrasp
+        assert set(rec) == {"joints", "retreat", "clearance", "staying", "path_checked", "reason"}
+        cfg = configuration_of(inst, g)
+        again = pregrasp_record(cfg, g.contacts, checker)
+        assert again["reason"] == rec["reason"] and again["retreat"] == rec["retreat"]
+        if rec["joints"] is None:
+            assert rec["reason"] and rec["retreat"] == 0.0
+            continue
+        opened += 1
+        q1 = np.array([rec["joints"][j] for j in inst.hand.joint_names])
+        np.testing.assert_allclose(q1, [again["joints"][j] for j in inst.hand.joint_names], atol=1e-9)
+        assert np.all(q1 >= inst.hand.lower) and np.all(q1 <= inst.hand.upper)
+        retreating = {c.link for c in g.contacts} - set(rec["staying"])
+        assert rec["retreat"] in (RETREAT, RETREAT / 2, RETREAT / 4) and rec["clearance"] >= rec["retreat"] / 2
+        assert not _exact_faults(inst, q1, cfg.poses, retreating, rec["retreat"] / 2)
+        for t in PATH:
+            assert not _exact_faults(inst, q1 + t * (cfg.q - q1), cfg.poses, retreating, None)
+    assert opened >= len(grasps) // 2
+
+
+def test_a_palm_contact_stays_and_the_fingers_open():
+    """A contact on a link no joint moves (the palm) stays in the record's ``staying``; the
+    fingertip contacts retreat."""
+    g = read_grasps(REPO / "results" / "physics" / "solver_allegro_sphere.jsonl")[0]
+    inst = load_instance(g.instance)
+    cfg = configuration_of(inst, g)
+    palm = Contact(link=inst.hand.root, object=g.contacts[0].object, point=list(g.contacts[0].point),
+                   normal=list(g.contacts[0].normal), signed_distance=0.0)
+    rec = pregrasp_record(cfg, [*g.contacts, palm])
+    assert rec["staying"] == [inst.hand.root]
+    only = pregrasp_record(cfg, [palm])
+    assert only["joints"] is None and "no contact is on a link that joints move" in only["reason"]
+    assert pregrasp_record(cfg, []) == {}
+
+
+def test_the_reader_checks_the_pregrasp_joints(tmp_path):
+    src = REPO / "results" / "physics" / "solver_allegro_sphere.jsonl"
+    d = json.loads(src.read_text().splitlines()[0])
+    d["hand_urdf"] = str(Path(read_grasps(src)[0].hand_urdf))
+    for bad, key in ((["a"], "pregrasp"), ({"joints": [1.0]}, "pregrasp.joints"),
+                     ({"joints": {"joint_0.0": "x"}}, "pregrasp.joints.joint_0.0")):
+        f = tmp_path / "g.json"
+        f.write_text(json.dumps({**d, "pregrasp": bad}))
+        with pytest.raises(ResultFileError, match=key.replace(".", r"\.")):
+            read_grasps(f)
+    f.write_text(json.dumps({k: v for k, v in d.items() if k != "pregrasp"}))
+    assert read_grasps(f)[0].pregrasp == {}
