@@ -14,33 +14,34 @@ from cxopt.errors import ResultFileError
 from cxopt.grasp import Contact, read_grasps
 from cxopt.instance import load_instance
 from cxopt.sets.verify import Verifier
-from cxopt.sim.pregrasp import PATH, RETREAT, PregraspChecker, pregrasp_record
+from cxopt.sim.pregrasp import PATH, PATH_SLACK, RETREAT, PregraspChecker, pregrasp_record
 
 REPO = Path(__file__).resolve().parents[1]
 FILES = ["solver_allegro_sphere.jsonl", "solver_paper_utah_mit_sphere.jsonl", "solver_utah_mit_box.jsonl"]
 
 
-def _exact_faults(inst, q, poses, retreating, clearance):
-    """An independent check of a pose with the verifier's own sets: penetration, self-collision,
-    obstacles, and how far the retreating links are (None on the path)."""
+def _exact_faults(inst, q, poses, retreating, clearance, at_grasp):
+    """An independent check of a pose with the verifier's own sets: self-collision, obstacles,
+    joint limits, a link deeper in a payload than at the grasp (``at_grasp``: (link, payload)
+    -> depth [m]) by more than PATH_SLACK, and how far the retreating links are (None: not
+    asked)."""
     cfg = Configuration(inst, q, poses)
-    ver = Verifier(inst).verify(cfg)
-    bad = [k for k in ver.kinds if k in ("self_collision", "collision", "joint_limits")]
-    if ver.max_penetration > inst.thresholds.penetration_tolerance:
-        bad.append("penetration")
-    if clearance is not None:
-        near = [d.distance for d in Verifier(inst).finder.distances(cfg) if d.link in retreating]
-        if min(near) < clearance:
-            bad.append("clearance")
+    verifier = Verifier(inst)
+    bad = [k for k in verifier.verify(cfg).kinds if k in ("self_collision", "collision", "joint_limits")]
+    dists = verifier.finder.distances(cfg)
+    if any(-d.distance > at_grasp.get((d.link, d.payload), 0.0) + PATH_SLACK for d in dists):
+        bad.append("deeper than at the grasp")
+    if clearance is not None and min(d.distance for d in dists if d.link in retreating) < clearance:
+        bad.append("clearance")
     return bad
 
 
 @pytest.mark.parametrize("name", FILES)
 def test_the_committed_pregrasps_are_open_and_collision_free(name):
     """Each committed grasp's pregrasp, re-checked on exact geometry by the verifier: its
-    retreating contact links at least retreat/2 from the payload, and there and on the path to
-    the grasp no penetration, self-collision or obstacle contact; the record is what the code
-    computes now."""
+    retreating contact links at least retreat/2 from the payload, frozen joints unmoved, and
+    there and on the path to the grasp no link deeper in a payload than at the grasp, no
+    self-collision or obstacle contact; the record is what the code computes now."""
     grasps = read_grasps(REPO / "results" / "physics" / name)
     inst = load_instance(grasps[0].instance)
     checker = PregraspChecker(inst)
@@ -58,11 +59,15 @@ def test_the_committed_pregrasps_are_open_and_collision_free(name):
         q1 = np.array([rec["joints"][j] for j in inst.hand.joint_names])
         np.testing.assert_allclose(q1, [again["joints"][j] for j in inst.hand.joint_names], atol=1e-9)
         assert np.all(q1 >= inst.hand.lower) and np.all(q1 <= inst.hand.upper)
+        frozen = np.setdiff1d(np.arange(len(q1)), inst.free_indices)
+        np.testing.assert_array_equal(q1[frozen], cfg.q[frozen])          # frozen joints keep their values
         retreating = {c.link for c in g.contacts} - set(rec["staying"])
         assert rec["retreat"] in (RETREAT, RETREAT / 2, RETREAT / 4) and rec["clearance"] >= rec["retreat"] / 2
-        assert not _exact_faults(inst, q1, cfg.poses, retreating, rec["retreat"] / 2)
+        at_grasp = {(d.link, d.payload): max(-d.distance, 0.0) for d in Verifier(inst).finder.distances(cfg)}
+        assert not _exact_faults(inst, q1, cfg.poses, retreating, rec["retreat"] / 2, at_grasp)
+        assert rec["path_checked"] == [0.0, *PATH] and len(PATH) >= 15
         for t in PATH:
-            assert not _exact_faults(inst, q1 + t * (cfg.q - q1), cfg.poses, retreating, None)
+            assert not _exact_faults(inst, q1 + t * (cfg.q - q1), cfg.poses, retreating, None, at_grasp)
     assert opened >= len(grasps) // 2
 
 
@@ -77,7 +82,7 @@ def test_a_palm_contact_stays_and_the_fingers_open():
     rec = pregrasp_record(cfg, [*g.contacts, palm])
     assert rec["staying"] == [inst.hand.root]
     only = pregrasp_record(cfg, [palm])
-    assert only["joints"] is None and "no contact is on a link that joints move" in only["reason"]
+    assert only["joints"] is None and "no contact is one that the free joints move" in only["reason"]
     assert pregrasp_record(cfg, []) == {}
 
 

@@ -93,6 +93,33 @@ def test_show_writes_png(grasps, tmp_path, run_cli):
     assert (tmp_path / "grid.png").stat().st_size > (tmp_path / "one.png").stat().st_size / 2
 
 
+def test_show_draws_the_pregrasp_and_squeeze_poses(tmp_path, run_cli):
+    """``--pose pregrasp`` / ``squeeze`` draw the hand at the file's pose: a picture unlike the
+    grasp's; a grasp without that pose is one line naming it, exit 2."""
+    from pathlib import Path
+
+    from cxopt.cli.show import posed
+    from cxopt.grasp import read_grasps
+
+    src = Path(__file__).resolve().parents[1] / "results" / "physics" / "solver_allegro_sphere.jsonl"
+    g = next(x for x in read_grasps(src) if x.pregrasp.get("joints"))
+    assert posed(g, "pregrasp", src).joints == {**g.joints, **g.pregrasp["joints"]} != g.joints
+    assert posed(g, "grasp", src) is g
+    path = write_grasps(tmp_path / "g.json", [g])
+    sizes = {}
+    for pose in ("grasp", "pregrasp", "squeeze"):
+        code, out, _ = run_cli("show", path, "--pose", pose, "--renderer", "matplotlib", "--view", 30, 20,
+                               "--out", tmp_path / f"{pose}.png")
+        assert code == 0 and (pose == "grasp" or f"at their {pose} poses" in out)
+        sizes[pose] = (tmp_path / f"{pose}.png").read_bytes()
+    assert sizes["pregrasp"] != sizes["grasp"]
+    closed = copy.deepcopy(g)
+    closed.pregrasp = {**g.pregrasp, "joints": None, "reason": "at a 2.5 mm retreat: test"}
+    code, _, err = run_cli("show", write_grasps(tmp_path / "c.json", [closed]), "--pose", "pregrasp",
+                           "--out", tmp_path / "x.png")
+    assert code == 2 and "pregrasp.joints" in err and "test" in err and len(err.strip().splitlines()) == 1
+
+
 def test_show_auto_renderer(grasps, tmp_path, run_cli):
     """MuJoCo's offscreen renderer where OpenGL works, else the Matplotlib fallback: a PNG either way."""
     path = write_grasps(tmp_path / "g.json", grasps[:1])

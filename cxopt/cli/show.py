@@ -3,12 +3,29 @@
 from __future__ import annotations
 
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 from ..errors import InputError
 from ..grasp import read_grasps
 from ..grasp_hand import check_grasp_hand, urdf_warning
 from .outputs import check_file, writing
+
+
+POSES = ("grasp", "pregrasp", "squeeze")
+
+
+def posed(grasp, pose: str, source, where: str = ""):
+    """``grasp`` with its joints replaced by its ``pose`` record's (``pregrasp`` / ``squeeze``);
+    InputError naming the grasp when the file has no such pose for it."""
+    if pose == "grasp":
+        return grasp
+    rec = getattr(grasp, pose)
+    joints = rec.get("joints")
+    if not isinstance(joints, dict):
+        why = rec.get("reason") or "not in the file"
+        raise InputError(source, f"{where}{pose}.joints", f"no {pose} pose ({why}): use another --pose")
+    return replace(grasp, joints={**grasp.joints, **joints})
 
 
 def register(sub):
@@ -23,6 +40,9 @@ def register(sub):
     p.add_argument("--max", type=int, default=9, help="without --index: draw the first MAX grasps (default 9)")
     p.add_argument("--renderer", default="auto", choices=("auto", "mujoco", "matplotlib"),
                    help="MuJoCo offscreen OpenGL, Matplotlib 3-D, or auto (MuJoCo if it can render here)")
+    p.add_argument("--pose", default="grasp", choices=POSES,
+                   help="the hand at the grasp's joints (default), at the file's pregrasp (open) or squeeze pose; "
+                        "payloads and contacts as in the grasp")
     p.add_argument("--view", type=float, nargs=2, metavar=("AZIMUTH", "ELEVATION"),
                    help="camera direction [deg] (default: chosen to show the contacts)")
     p.add_argument("--slice", nargs=2, metavar=("COORD1", "COORD2"),
@@ -52,7 +72,9 @@ def run(args) -> int:
         if not indices:
             raise InputError(args.result, "", "no grasps in the file (only batch task errors)")
     for i in indices:                   # what needs the URDF, before the first picture
-        check_grasp_hand(grasps[i], args.result, f"grasp {i}: " if len(grasps) > 1 else "")
+        where = f"grasp {i}: " if len(grasps) > 1 else ""
+        grasps[i] = posed(grasps[i], args.pose, args.result, where)
+        check_grasp_hand(grasps[i], args.result, where)
     if note := urdf_warning(grasps, indices, args.result):
         print(f"cxopt show: warning: {note}", file=sys.stderr)
     if args.slice:
@@ -67,6 +89,7 @@ def run(args) -> int:
 
     with writing(args.out, "--out"):
         used = grasp_picture(grasps, indices, args.out, args.renderer, tuple(args.view) if args.view else None,
-                             source=Path(args.result))
-    print(f"wrote {args.out} ({len(indices)} grasp{'s' if len(indices) > 1 else ''}, {used} renderer)")
+                             source=Path(args.result), pose="" if args.pose == "grasp" else args.pose)
+    pose = "" if args.pose == "grasp" else f" at their {args.pose} poses"
+    print(f"wrote {args.out} ({len(indices)} grasp{'s' if len(indices) > 1 else ''}{pose}, {used} renderer)")
     return 0

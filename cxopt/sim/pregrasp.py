@@ -1,18 +1,22 @@
 """The pregrasp pose of a grasp: the open hand a replay approaches the grasp from.
 
 DexGraspBench / BODex replay a grasp as pregrasp → grasp → squeeze. cxopt's hold test starts at
-the grasp itself and needs no pregrasp; this pose is for replays that approach. The payloads stay
-where the grasp has them and the fingers open: each contact point on a link that joints move
-retreats ``retreat`` along the payload's outward normal and no other link enters a payload
-(Gauss–Newton steps on the exact distances: least-norm joint steps Δq with nᵢᵀJᵢ(q)Δq the
-distance still missing, Jᵢ the Jacobian of the link's witness point), clipped to the joint
-limits. The pose is kept only when, on exact geometry (coal), every
-retreating contact link ends at least ``retreat``/2 from the payloads, and there and at 1/3 and
-2/3 of the straight joint-space path from it to the grasp no link penetrates a payload deeper
-than the penetration tolerance, no links collide with each other (the instance's self-collision
-sets) and none touches an obstacle. Else 5 mm and 2.5 mm are tried; if none passes, the record
-has no joints and says why. A contact on a link no joint moves (the palm) stays: a replay
-approaches it with the wrist, which the grasp file does not hold.
+the grasp itself (``cxopt validate --set approach=pregrasp`` starts here instead); this pose is
+for replays that approach. The payloads stay where the grasp has them and the instance's free
+joints open (frozen ones keep their values): each contact point on a link that they move along
+its normal retreats ``retreat`` along the payload's outward normal, no other link enters a
+payload and (when links would collide otherwise) no two links come nearer than
+:data:`SELF_CLEARANCE` (Gauss–Newton steps on coal's
+exact distances: least-norm joint steps Δq with nᵀJ(q)Δq the distance still missing, J the
+Jacobian of the witness point), clipped to the joint limits. The pose is kept only when, on
+exact geometry, every retreating contact link ends at least ``retreat``/2 from the payloads, and
+there and at the :data:`PATH` fractions of the straight joint-space path from it to the grasp no
+link is deeper in a payload than at the grasp itself (by :data:`PATH_SLACK`; a link apart from
+the payloads at the grasp: not inside at all), no two links collide (the instance's
+self-collision sets) and none touches an obstacle. Else 5 mm and 2.5 mm are tried; if none
+passes, the record has no joints and says why. A contact no free joint moves along its normal
+(on the palm, or on a joint axis) stays: a replay approaches it with the wrist, which the grasp
+file does not hold.
 
     python -m cxopt.sim.pregrasp FILE...   # per grasp file: the pregrasps found again, and their time
 """
@@ -32,8 +36,10 @@ from ..sets.self_collision import FingerPairCollision, FingerSelfCollision
 
 RETREAT = 0.01                 # [m] first try; then halved twice
 TRIES = 3
-PATH = (1 / 3, 2 / 3)          # intermediate poses of the approach checked, besides the pregrasp
+PATH = tuple(k / 16 for k in range(1, 16))   # intermediate poses of the approach checked, besides the pregrasp
+PATH_SLACK = 1e-4              # [m] on the path a link may be this much deeper than at the grasp
 STEPS = 8                      # Gauss–Newton steps of the opening
+SELF_CLEARANCE = 5e-4         # [m] two links nearer than this are pushed apart by the opening steps
 MOVES = 1e-9                   # [m/rad] a contact row below this: no joint moves the point along its normal
 
 
@@ -47,16 +53,26 @@ class PregraspChecker:
         self.self_sets = [s for s in sets if isinstance(s, (FingerSelfCollision, FingerPairCollision))]
         self.obstacles = [s for s in sets if isinstance(s, ObstacleCollision)]
 
-    def fault(self, cfg, retreating: set[str], clearance: float | None) -> tuple[str, float]:
+    def depths(self, cfg) -> dict[tuple[str, int], float]:
+        """(link, payload index) -> how deep [m] the link lies in the payload at ``cfg`` (0 apart)."""
+        return {(d.link, d.payload): max(-d.distance, 0.0) for d in self.finder.distances(cfg)}
+
+    def fault(self, cfg, retreating: set[str], clearance: float | None, allowed: dict) -> tuple[str, float]:
         """("", smallest distance of the ``retreating`` links [m]) when ``cfg`` passes, else
         (what fails, that distance); ``clearance``: the least distance asked of those links
-        (None on the path, where only penetration counts)."""
-        tol = self.instance.thresholds.penetration_tolerance
-        dists = self.finder.distances(cfg)
+        (None on the path); ``allowed``: (link, payload) -> the depth [m] a link may have (its
+        depth at the grasp, :meth:`depths`), plus :data:`PATH_SLACK`."""
+        if clearance is None:      # on the path: only links that may lie inside a payload
+            dists = [d for j in range(len(cfg.poses))
+                     for d in self.finder.distances_at(cfg.data, cfg.payload_placement(j), self.finder.links, j, 0.0)]
+        else:
+            dists = self.finder.distances(cfg)
         own = min([d.distance for d in dists if d.link in retreating], default=np.inf)
-        deep = min(dists, key=lambda d: d.distance, default=None)
-        if deep is not None and deep.distance < -tol:
-            return f"{deep.link} {-deep.distance * 1e3:.2f} mm deep in {self.instance.payloads[deep.payload].name}", own
+        for d in dists:
+            if -d.distance > allowed.get((d.link, d.payload), 0.0) + PATH_SLACK:
+                return (f"{d.link} {-d.distance * 1e3:.2f} mm deep in {self.instance.payloads[d.payload].name}"
+                        + (f" (at the grasp {allowed[(d.link, d.payload)] * 1e3:.2f} mm)"
+                           if allowed.get((d.link, d.payload)) else ""), own)
         if clearance is not None and own < clearance:
             return f"a retreating contact link only {own * 1e3:.2f} mm from the payload", own
         for s in self.self_sets:
@@ -76,8 +92,9 @@ def pregrasp_record(cfg, contacts, checker: PregraspChecker | None = None) -> di
 
     ``joints``: every movable joint by name [rad], or None when no pose passed;
     ``retreat`` [m]: the retreat that passed (0 when none); ``clearance`` [m]: the smallest exact
-    distance of the retreating contact links to the payloads there; ``staying``: the contact
-    links no joint moves (they stay in contact); ``path_checked``: the fractions of the path from
+    distance of the retreating contact links to the payloads there (None when no pose passed);
+    ``staying``: the contact links whose contact point no free joint moves along its normal
+    (the palm; a point on a joint axis): they stay in contact; ``path_checked``: the fractions of the path from
     the pregrasp to the grasp checked (the pregrasp is 0, the grasp 1); ``reason``: why no pose
     passed ("" when one did). ``{}`` without contacts.
     """
@@ -88,10 +105,12 @@ def pregrasp_record(cfg, contacts, checker: PregraspChecker | None = None) -> di
     checker = checker if checker is not None and checker.instance is inst else PregraspChecker(inst)
     q = np.asarray(cfg.q, float)
     rows, staying, retreating = [], set(), set()
+    free = np.zeros(len(q), bool)
+    free[inst.free_indices] = True
     for c in contacts:
         n = np.asarray(c.normal, float)
         a = (n / (np.linalg.norm(n) or 1.0)) @ hand.point_jacobian(q, c.link, c.point)
-        if np.linalg.norm(a) > MOVES:
+        if np.linalg.norm(a[free]) > MOVES:
             rows.append(a)
             retreating.add(c.link)
         else:
@@ -100,16 +119,16 @@ def pregrasp_record(cfg, contacts, checker: PregraspChecker | None = None) -> di
     record = {"joints": None, "retreat": 0.0, "clearance": None, "staying": sorted(staying),
               "path_checked": [0.0, *PATH], "reason": ""}
     if not rows:
-        return {**record, "reason": "no contact is on a link that joints move"}
+        return {**record, "reason": "no contact is one that the free joints move along its normal"}
+    at_grasp = checker.depths(cfg)
     reason = ""
     for k in range(TRIES):
         r = RETREAT / 2 ** k
-        q1 = _opened(checker, cfg, retreating, r)
-        reason, clearance = checker.fault(Configuration(inst, q1, cfg.poses), retreating, r / 2)
-        for t in PATH:
-            if reason:
+        for apart in (False, True):      # the links pushed apart only when they collided without it
+            q1 = _opened(checker, cfg, retreating, r, free, apart)
+            reason, clearance = _checked(checker, cfg, q1, retreating, r, at_grasp)
+            if not reason.startswith("self-collision"):
                 break
-            reason, _ = checker.fault(Configuration(inst, q1 + t * (q - q1), cfg.poses), retreating, None)
         if not reason:
             return {**record, "joints": dict(zip(hand.joint_names, q1.tolist())), "retreat": r,
                     "clearance": float(clearance)}
@@ -117,25 +136,64 @@ def pregrasp_record(cfg, contacts, checker: PregraspChecker | None = None) -> di
     return {**record, "reason": reason}
 
 
-def _opened(checker: PregraspChecker, cfg, links: set[str], r: float) -> np.ndarray:
-    """Joints [rad] with each of ``links`` about ``r`` [m] from the payloads and no other link
-    inside one: Gauss–Newton steps on the exact distances d (least-norm Δq with nᵀJΔq = r − d
-    for each of ``links`` nearer than r and = −d for any other link with d < 0, J the Jacobian
-    of its witness point, n the payload's outward normal there), clipped to the limits (a joint
-    a step drives past its limit stays at it, and the next steps move the others), at most
-    :data:`STEPS` of them."""
+def _checked(checker: PregraspChecker, cfg, q1: np.ndarray, retreating: set[str], r: float,
+             at_grasp: dict) -> tuple[str, float]:
+    """(what fails or "", the retreating links' clearance [m]) of the pregrasp joints ``q1``
+    [rad] and of the :data:`PATH` points from them to the grasp (:meth:`PregraspChecker.fault`)."""
+    inst, q = cfg.instance, np.asarray(cfg.q, float)
+    reason, clearance = checker.fault(Configuration(inst, q1, cfg.poses), retreating, r / 2, at_grasp)
+    for t in PATH:
+        if reason:
+            break
+        reason, _ = checker.fault(Configuration(inst, q1 + t * (q - q1), cfg.poses), retreating, None, at_grasp)
+        reason = reason and f"{reason}, {t:.3g} of the way to the grasp"
+    return reason, clearance
+
+
+def _self_rows(checker: PregraspChecker, cq, b: list) -> list[np.ndarray]:
+    """Rows nᵀ(J_b(p_b) − J_a(p_a)) of the hand's link pairs (the self-collision sets' pairs)
+    nearer than :data:`SELF_CLEARANCE` at configuration ``cq``, their targets (clearance − d)
+    appended to ``b``: p_a, p_b coal's witness points, n its normal from a to b."""
+    hand = cq.instance.hand
+    rows = []
+    for s in checker.self_sets:
+        pairs = s.pairs.place(cq.data)
+        for (ga, gb), res in zip(pairs.pairs, pairs.distances()):
+            if res.min_distance >= SELF_CLEARANCE:
+                continue
+            la, lb = hand.link_of_geometry(ga), hand.link_of_geometry(gb)
+            Ja = hand.point_jacobian(cq.q, la, res.getNearestPoint1())
+            a = np.asarray(res.normal, float) @ (hand.point_jacobian(cq.q, lb, res.getNearestPoint2()) - Ja)
+            if np.linalg.norm(a) > MOVES:
+                rows.append(a)
+                b.append(SELF_CLEARANCE - res.min_distance)
+    return rows
+
+
+def _opened(checker: PregraspChecker, cfg, links: set[str], r: float, free: np.ndarray,
+            apart: bool = False) -> np.ndarray:
+    """Joints [rad] with each of ``links`` about ``r`` [m] from the payloads, no other link
+    inside one and, with ``apart``, no two links nearer than :data:`SELF_CLEARANCE` (:func:`_self_rows`):
+    Gauss–Newton steps on the exact distances d (least-norm Δq over the ``free`` joints (mask,
+    shape=(nq,)) with nᵀJΔq = r − d for each of ``links`` nearer than r and = −d for any other
+    link with d < 0, J the Jacobian of its witness point, n the payload's outward normal there),
+    clipped to the limits (a joint a step drives past its limit stays at it, and the next steps
+    move the others), at most :data:`STEPS` of them."""
     inst, hand = cfg.instance, cfg.instance.hand
     q = np.asarray(cfg.q, float).copy()
-    free = np.ones(len(q), bool)             # a joint the step drove past a limit stays there
+    free = free.copy()
     for _ in range(STEPS):
+        cq = Configuration(inst, q, cfg.poses)
         rows, b = [], []
-        for d in checker.finder.distances(Configuration(inst, q, cfg.poses)):
+        for d in checker.finder.distances(cq):
             goal = r if d.link in links else 0.0
             if d.distance < goal * (1 - 1e-3):
                 a = d.normal @ hand.point_jacobian(q, d.link, d.hand_point)
                 if np.linalg.norm(a) > MOVES:
                     rows.append(a)
                     b.append(goal - d.distance)
+        if apart:
+            rows += _self_rows(checker, cq, b)
         if not rows or not free.any():
             break
         dq = np.zeros(len(q))
@@ -144,7 +202,6 @@ def _opened(checker: PregraspChecker, cfg, links: set[str], r: float) -> np.ndar
         free &= (step >= hand.lower) & (step <= hand.upper)
         q = np.clip(step, hand.lower, hand.upper)
     return q
-
 
 def main(argv=None) -> int:
     """Per grasp file: how many of its grasps the pregrasp is found for, computed again from the

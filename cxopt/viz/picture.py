@@ -28,18 +28,19 @@ def direction_of(view: tuple[float, float]) -> np.ndarray:
     return np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
 
 
-def _title(index: int, grasp: Grasp) -> str:
+def _title(index: int, grasp: Grasp, pose: str = "") -> str:
     q = grasp.quality.get("value")
     bits = [f"#{index} {grasp.instance}", "verified" if grasp.verified else "not verified"]
     if isinstance(q, (int, float)):
         bits.append(f"Q={q:.3g}")
-    return " · ".join(bits)
+    return " · ".join(bits + ([f"{pose} pose"] if pose else []))
 
 
 def grasp_picture(grasps: list[Grasp], indices: list[int], out: str | Path, renderer: str = "auto",
-                  view: tuple[float, float] | None = None, cell: float = 4.0, source=None) -> str:
+                  view: tuple[float, float] | None = None, cell: float = 4.0, source=None, pose: str = "") -> str:
     """Draw ``grasps[i]`` for i in ``indices`` (a grid if several) into ``out``; returns the
-    renderer used (``"mujoco"`` or ``"matplotlib"``)."""
+    renderer used (``"mujoco"`` or ``"matplotlib"``). ``pose`` names the pose the grasps' joints
+    are at in the titles ("": the grasp's own)."""
     if renderer not in RENDERERS:
         raise InputError(source, "--renderer", f"must be one of {', '.join(RENDERERS)}")
     if view is not None and not all(math.isfinite(a) for a in view):
@@ -71,10 +72,10 @@ def grasp_picture(grasps: list[Grasp], indices: list[int], out: str | Path, rend
             ax = fig.add_axes(rect)
             ax.imshow(img)
             ax.set_axis_off()
-            ax.set_title(_title(i, g), fontsize=8)
+            ax.set_title(_title(i, g, pose), fontsize=8)
         else:
             ax = fig.add_axes(rect, projection="3d")
-            draw_scene(ax, scene, d, title=_title(i, g))
+            draw_scene(ax, scene, d, title=_title(i, g, pose))
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=120)
