@@ -11,8 +11,8 @@ exact distances: least-norm joint steps Δq with nᵀJ(q)Δq the distance still 
 Jacobian of the witness point), clipped to the joint limits. The pose is kept only when, on
 exact geometry, every retreating contact link ends at least ``retreat``/2 from the payloads, and
 there and at the :data:`PATH` fractions of the straight joint-space path from it to the grasp no
-link is deeper in a payload than at the grasp itself (by :data:`PATH_SLACK`; a link apart from
-the payloads at the grasp: not inside at all), no two links collide (the instance's
+link is deeper in a payload than at the grasp itself by more than :data:`PATH_SLACK` (a link
+apart from the payloads at the grasp: not more than that inside), no two links collide (the instance's
 self-collision sets) and none touches an obstacle. Else 5 mm and 2.5 mm are tried; if none
 passes, the record has no joints and says why. A contact no free joint moves along its normal
 (on the palm, or on a joint axis) stays: a replay approaches it with the wrist, which the grasp
