@@ -17,21 +17,13 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import ResultFileError
+from .grasp_fields import (  # noqa: F401  (re-exported: the format's constants and shared checks)
+    NORMAL_NORM_TOL, OBSTACLE_SHAPES, QUATERNION_NORM_TOL, SHAPES, SIZE_COUNTS, contact_fields, friction_edges,
+    is_number, need, number, pregrasp_field, quality_field, solid, solid_fields, unique_names, urdf_sha_field,
+    verification_field)
 from .textfile import read_text
 
 SCHEMA = "cxopt.grasp/1"
-# a quaternion read is normalised if its norm is within this of 1 (values rounded to 3-4
-# decimals by hand or another tool), else rejected: a zero or garbled quaternion is no rotation
-QUATERNION_NORM_TOL = 1e-3
-# a contact normal read is normalised likewise (norm 1 within this), else rejected
-NORMAL_NORM_TOL = QUATERNION_NORM_TOL
-SHAPES = ("sphere", "box", "cylinder", "capsule", "ellipsoid", "polytope", "mesh")
-OBSTACLE_SHAPES = (*SHAPES, "plane")
-# number of ``size`` entries of each primitive shape: radii, half extents, half lengths along
-# local z [m] (a polytope's and a mesh's size is their bounding box's half extents, for information)
-SIZE_COUNTS = {"sphere": 1, "box": 3, "cylinder": 2, "capsule": 2, "ellipsoid": 3}
-
-
 @dataclass
 class Contact:
     """A hand–payload contact: ``point`` [m] and outward payload ``normal`` in the hand root frame."""
@@ -128,258 +120,39 @@ def _jsonable(x):
     return x
 
 
-# --------------------------------------------------------------------------------- reading
-def _need(d: dict, key: str, types, source: Path, where: str):
-    if key not in d:
-        raise ResultFileError(source, f"{where}{key}", "missing")
-    value = d[key]
-    if not isinstance(value, types) or (isinstance(value, bool) and types == (int, float)):
-        raise ResultFileError(source, f"{where}{key}", f"wrong type {type(value).__name__}")
-    return value
-
-
-def is_number(x) -> bool:
-    """``x`` is a finite JSON number (not a boolean)."""
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
-
-
-def _number(d: dict, key: str, source: Path, where: str, unit: str, minimum: float | None = None) -> float:
-    """``d[key]`` as a finite float [``unit``; "" if none], ``>= minimum`` when given;
-    ResultFileError otherwise."""
-    value = _need(d, key, (int, float), source, where)
-    unit = f" [{unit}]" if unit else ""
-    if not math.isfinite(value):
-        raise ResultFileError(source, f"{where}{key}", f"must be a finite number{unit}, got {value}")
-    if minimum is not None and value < minimum:
-        raise ResultFileError(source, f"{where}{key}", f"must be >= {minimum:g}{unit}, got {value:g}")
-    return float(value)
-
-
-def _vector(d: dict, key: str, n: int, source: Path, where: str) -> list[float]:
-    v = _need(d, key, list, source, where)
-    if len(v) != n or not all(is_number(x) for x in v):
-        raise ResultFileError(source, f"{where}{key}", f"must be {n} finite numbers")
-    return [float(x) for x in v]
-
-
 def _parse(d: Any, source: Path, where: str) -> Grasp:
     if not isinstance(d, dict):
         raise ResultFileError(source, where.rstrip("."), "a grasp must be a JSON object")
     if d.get("schema") != SCHEMA:
         raise ResultFileError(source, f"{where}schema", f"must be {SCHEMA!r}, got {d.get('schema')!r}")
     base = source.parent
-    urdf = _need(d, "hand_urdf", str, source, where)
+    urdf = need(d, "hand_urdf", str, source, where)
     urdf = urdf if Path(urdf).is_absolute() else str((base / urdf).resolve())
     if not Path(urdf).is_file():   # a file from another machine: a shipped hand is found by name
         from .hand.library import shipped_urdf
 
         local = shipped_urdf(str(d.get("hand", "")))
         urdf = str(local) if local is not None else urdf
-    joints = _need(d, "joints", dict, source, where)
+    joints = need(d, "joints", dict, source, where)
     for k, v in joints.items():
         if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
             raise ResultFileError(source, f"{where}joints.{k}", "must be a finite number [rad]")
-    objects = [_solid(obj, source, f"{where}objects[{i}].", SHAPES)
-               for i, obj in enumerate(_need(d, "objects", list, source, where))]
-    obstacles = [_solid(obj, source, f"{where}obstacles[{i}].", OBSTACLE_SHAPES)
-                 for i, obj in enumerate(_need(d, "obstacles", list, source, where) if "obstacles" in d else [])]
-    names = _unique_names(objects, obstacles, source, where)
-    contacts = [_contact(c, names, source, f"{where}contacts[{i}].")
-                for i, c in enumerate(_need(d, "contacts", list, source, where))]
-    return Grasp(instance=_need(d, "instance", str, source, where), hand=_need(d, "hand", str, source, where),
+    objects = [solid(obj, source, f"{where}objects[{i}].", SHAPES)
+               for i, obj in enumerate(need(d, "objects", list, source, where))]
+    obstacles = [solid(obj, source, f"{where}obstacles[{i}].", OBSTACLE_SHAPES)
+                 for i, obj in enumerate(need(d, "obstacles", list, source, where) if "obstacles" in d else [])]
+    names = unique_names(objects, obstacles, source, where)
+    contacts = [Contact(**contact_fields(c, names, source, f"{where}contacts[{i}]."))
+                for i, c in enumerate(need(d, "contacts", list, source, where))]
+    return Grasp(instance=need(d, "instance", str, source, where), hand=need(d, "hand", str, source, where),
                  hand_urdf=urdf, joints={k: float(v) for k, v in joints.items()}, objects=objects,
-                 friction=_number(d, "friction", source, where, "", 0.0), contacts=contacts,
-                 quality=_quality(d, source, where), verification=_verification(d, source, where),
-                 solver=_need(d, "solver", dict, source, where),
+                 friction=number(d, "friction", source, where, "", 0.0), contacts=contacts,
+                 quality=quality_field(d, source, where), verification=verification_field(d, source, where),
+                 solver=need(d, "solver", dict, source, where),
                  loads=d.get("loads", {}) if isinstance(d.get("loads", {}), dict) else {},
-                 squeeze=_need(d, "squeeze", dict, source, where) if "squeeze" in d else {},
-                 pregrasp=_pregrasp(d, source, where), hand_urdf_sha256=_sha(d, source, where),
-                 obstacles=obstacles, frame=_need(d, "frame", str, source, where) if "frame" in d else "")
-
-
-def _sha(d: dict, source: Path, where: str) -> str:
-    """The optional ``hand_urdf_sha256``: 64 lowercase hex digits ("" or absent: not recorded)."""
-    if "hand_urdf_sha256" not in d:
-        return ""
-    v = _need(d, "hand_urdf_sha256", str, source, where)
-    if v and len(v) != 64 or any(c not in "0123456789abcdef" for c in v):
-        raise ResultFileError(source, f"{where}hand_urdf_sha256", "must be 64 lowercase hex digits (SHA-256)")
-    return v
-
-
-def _pregrasp(d: dict, source: Path, where: str) -> dict:
-    """The optional ``pregrasp`` record: an object whose ``joints``, when not null, name finite
-    numbers [rad] (what a replay reads of it)."""
-    if "pregrasp" not in d:
-        return {}
-    rec = _need(d, "pregrasp", dict, source, where)
-    joints = rec.get("joints")
-    if joints is not None:
-        if not isinstance(joints, dict):
-            raise ResultFileError(source, f"{where}pregrasp.joints", "must be an object of joint values [rad] or null")
-        for k, v in joints.items():
-            if not is_number(v):
-                raise ResultFileError(source, f"{where}pregrasp.joints.{k}", "must be a finite number [rad]")
-    return rec
-
-
-def _unique_names(objects: list[dict], obstacles: list[dict], source: Path, where: str) -> list[str]:
-    """The payloads' names; ResultFileError if two payloads, two obstacles or an obstacle and a
-    payload share a name (the hold test and the pictures name their bodies by it)."""
-    seen: dict[str, str] = {}
-    for kind, solids in (("objects", objects), ("obstacles", obstacles)):
-        for i, obj in enumerate(solids):
-            key = f"{kind}[{i}]"
-            if obj["name"] in seen:
-                raise ResultFileError(source, f"{where}{key}.name",
-                                      f"{obj['name']!r} is also the name of {seen[obj['name']]} (names must be unique)")
-            seen[obj["name"]] = key
-    return [obj["name"] for obj in objects]
-
-
-def _contact(c: Any, names: list[str], source: Path, w: str) -> Contact:
-    """One entry of ``contacts``: its payload one of ``names``, ``normal`` of norm 1 (normalised
-    when within :data:`NORMAL_NORM_TOL` of 1), ``signed_distance`` finite [m]."""
-    if not isinstance(c, dict):
-        raise ResultFileError(source, w.rstrip("."), "must be an object")
-    payload = _need(c, "object", str, source, w)
-    if payload not in names:
-        raise ResultFileError(source, f"{w}object", f"{payload!r} is not an object of the grasp "
-                                                    f"({', '.join(map(repr, names)) or 'it has none'})")
-    return Contact(link=_need(c, "link", str, source, w), object=payload, point=_vector(c, "point", 3, source, w),
-                   normal=_unit(c, "normal", 3, NORMAL_NORM_TOL, source, w, "a contact normal [x, y, z]"),
-                   signed_distance=_number(c, "signed_distance", source, w, "m"))
-
-
-def _quality(d: dict, source: Path, where: str) -> dict:
-    """``quality``; its ``value``, when given, a finite number or null (a grasp whose Q could
-    not be computed: :func:`_jsonable` writes NaN as null)."""
-    quality = _need(d, "quality", dict, source, where)
-    if quality.get("value") is not None and not is_number(quality["value"]):
-        raise ResultFileError(source, f"{where}quality.value", f"must be a finite number or null, got {quality['value']!r}")
-    friction_edges(quality, source, where)
-    return quality
-
-
-def friction_edges(quality: dict, source=None, where: str = "") -> int:
-    """``quality.friction_edges`` (8 when absent): a whole number from 3 to
-    :data:`cxopt.instance.MAX_FRICTION_EDGES`; ResultFileError naming the key otherwise."""
-    from .instance import MAX_FRICTION_EDGES
-
-    edges = quality.get("friction_edges", 8)
-    if isinstance(edges, bool) or not isinstance(edges, int) or not 3 <= edges <= MAX_FRICTION_EDGES:
-        raise ResultFileError(source, f"{where}quality.friction_edges",
-                              f"must be a whole number from 3 to {MAX_FRICTION_EDGES}, got {edges!r}")
-    return edges
-
-
-def _verification(d: dict, source: Path, where: str) -> dict:
-    """``verification``; its ``passed``, when given, a JSON boolean (a string ``"false"`` is not
-    false), its ``max_penetration``, when given, a finite number [m] or null (no verification)."""
-    ver = _need(d, "verification", dict, source, where)
-    if "passed" in ver and not isinstance(ver["passed"], bool):
-        raise ResultFileError(source, f"{where}verification.passed", f"must be true or false, got {ver['passed']!r}")
-    if ver.get("max_penetration") is not None and not is_number(ver["max_penetration"]):
-        raise ResultFileError(source, f"{where}verification.max_penetration",
-                              f"must be a finite number [m] or null, got {ver['max_penetration']!r}")
-    return ver
-
-
-def _unit(d: dict, key: str, n: int, tol: float, source: Path, w: str, what: str) -> list[float]:
-    """``d[key]``, ``n`` numbers of norm 1 (normalised when within ``tol`` of 1, as given when
-    within 1e-12); ResultFileError otherwise."""
-    v = _vector(d, key, n, source, w)
-    norm = math.sqrt(sum(x * x for x in v))
-    if abs(norm - 1.0) > tol:
-        raise ResultFileError(source, f"{w}{key}", f"norm {norm:.6g} is not 1 ({what} has norm 1 ± {tol:g})")
-    return v if abs(norm - 1.0) <= 1e-12 else [x / norm for x in v]
-
-
-def _unit_quaternion(obj: dict, source: Path, w: str) -> list[float]:
-    """``obj["quaternion"]`` [w, x, y, z] of norm 1 (normalised when within
-    :data:`QUATERNION_NORM_TOL` of 1, as given when within 1e-12); ResultFileError otherwise."""
-    return _unit(obj, "quaternion", 4, QUATERNION_NORM_TOL, source, w, "a rotation's [w, x, y, z]")
-
-
-def solid_fields(obj: dict, source=None, w: str = "", with_mass: bool = True) -> dict:
-    """The shape fields of one grasp-file payload (or non-plane obstacle), checked: the one
-    check the reader, the hold test (:mod:`cxopt.sim.payload`) and the pictures
-    (:mod:`cxopt.viz.scene`) share. ResultFileError (``source``, ``w`` + key) unless ``size``
-    holds :data:`SIZE_COUNTS` positive numbers [m] (a polytope's and a mesh's: finite numbers
-    >= 0, for information), a polytope's ``vertices`` are at least 4 points [[x, y, z], ...] [m]
-    spanning a volume, a mesh's ``mesh`` is a path and its ``scale`` a positive number or 3,
-    and (``with_mass``) ``mass`` is a positive number [kg].
-
-    Returns ``size`` (floats), ``vertices`` shape=(k, 3) [m] (a polytope's, else None) and
-    ``scale`` shape=(3,) (a mesh's, else None)."""
-    shape = obj.get("shape")
-    size = _need(obj, "size", list, source, w)
-    if shape in SIZE_COUNTS:
-        n = SIZE_COUNTS[shape]
-        if len(size) != n or not all(is_number(v) and v > 0 for v in size):
-            raise ResultFileError(source, f"{w}size", f"a {shape} needs {n} positive number{'s' if n > 1 else ''} [m], got {size!r}")
-    elif not all(is_number(v) and v >= 0 for v in size):
-        raise ResultFileError(source, f"{w}size", f"must be finite numbers >= 0 [m], got {size!r}")
-    out = {"size": [float(v) for v in size], "vertices": None, "scale": None}
-    if shape == "polytope":
-        out["vertices"] = _vertices(obj, source, w)
-    if shape == "mesh":
-        _need(obj, "mesh", str, source, w)
-        out["scale"] = _mesh_scale(obj, source, w)
-    if with_mass:
-        value = obj.get("mass")
-        if not is_number(value) or value <= 0:
-            raise ResultFileError(source, f"{w}mass", f"must be a positive number [kg], got {value!r}")
-    return out
-
-
-def _vertices(obj: dict, source, w: str) -> np.ndarray:
-    """A polytope's ``vertices`` shape=(k, 3) [m]: k >= 4 finite points not all in a plane."""
-    V = obj.get("vertices")
-    if not isinstance(V, list) or len(V) < 4 or not all(
-            isinstance(p, list) and len(p) == 3 and all(is_number(x) for x in p) for p in V):
-        raise ResultFileError(source, f"{w}vertices", "a polytope needs at least 4 vertices [[x, y, z], ...] [m]")
-    V = np.asarray(V, dtype=float)
-    if np.linalg.matrix_rank(V - V.mean(axis=0), tol=1e-9) < 3:
-        raise ResultFileError(source, f"{w}vertices", "the polytope's vertices are flat (no volume)")
-    return V
-
-
-def _mesh_scale(obj: dict, source, w: str) -> np.ndarray:
-    """A mesh's ``scale`` shape=(3,): a positive number or 3 of them (1 when left out)."""
-    s = obj.get("scale", 1.0)
-    s = [s] * 3 if is_number(s) else s
-    if not isinstance(s, list) or len(s) != 3 or not all(is_number(v) and v > 0 for v in s):
-        raise ResultFileError(source, f"{w}scale", f"must be a positive number or 3 positive numbers, got {obj.get('scale')!r}")
-    return np.array(s, dtype=float)
-
-
-def _solid(obj: Any, source: Path, w: str, shapes: tuple[str, ...]) -> dict:
-    """One payload (``shapes`` = SHAPES, with a mass) or obstacle of a grasp file, validated; a
-    mesh path made absolute (relative paths are relative to ``source``'s folder)."""
-    if not isinstance(obj, dict):
-        raise ResultFileError(source, w.rstrip("."), "must be an object")
-    shape = _need(obj, "shape", str, source, w)
-    if shape not in shapes:
-        raise ResultFileError(source, f"{w}shape", f"unknown shape {shape!r}")
-    _need(obj, "name", str, source, w)
-    if shape == "plane":          # a plane is its normal and offset; its size ([]) may be left out
-        if not any(_vector(obj, "normal", 3, source, w)):
-            raise ResultFileError(source, f"{w}normal", "must not be zero")
-        _number(obj, "offset", source, w, "m")
-        if "size" in obj:
-            _need(obj, "size", list, source, w)
-    else:
-        solid_fields(obj, source, w, with_mass=shapes is SHAPES)
-    _vector(obj, "position", 3, source, w)
-    quaternion = _unit_quaternion(obj, source, w)
-    obj = dict(obj, quaternion=quaternion)
-    if shape == "plane":
-        obj.setdefault("size", [])
-    if shape == "mesh":
-        m = _need(obj, "mesh", str, source, w)
-        obj["mesh"] = m if Path(m).is_absolute() else str((source.parent / m).resolve())
-    return obj
+                 squeeze=need(d, "squeeze", dict, source, where) if "squeeze" in d else {},
+                 pregrasp=pregrasp_field(d, source, where), hand_urdf_sha256=urdf_sha_field(d, source, where),
+                 obstacles=obstacles, frame=need(d, "frame", str, source, where) if "frame" in d else "")
 
 
 def read_grasps(path: str | Path, allow_empty: bool = True) -> list[Grasp]:
