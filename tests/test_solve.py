@@ -165,8 +165,10 @@ def test_cli_solve_writes_grasps(tmp_path, capsys):
     out = tmp_path / "grasps.jsonl"
     code = main(["solve", "paper_utah_mit_sphere", "--starts", "4", "--seed", "1", "--out", str(out)])
     text = capsys.readouterr().out
-    assert code == 0 and "verified grasps" in text
-    assert all(g.verified for g in read_grasps(out))
+    assert code == 0 and "verified grasps" in text and "pregrasp retreat [mm]" in text
+    grasps = read_grasps(out)
+    assert all(g.verified for g in grasps)
+    assert all(set(g.pregrasp) >= {"joints", "retreat", "reason"} for g in grasps)   # written for every one
 
 
 def test_cli_solve_json(capsys):
