@@ -98,3 +98,33 @@ def test_the_reader_checks_the_pregrasp_joints(tmp_path):
             read_grasps(f)
     f.write_text(json.dumps({k: v for k, v in d.items() if k != "pregrasp"}))
     assert read_grasps(f)[0].pregrasp == {}
+
+
+def test_an_obstacle_in_the_way_of_the_opening_is_steered_around(write_toml):
+    """A small box where a fingertip would open to: the plain opening hits it; the pregrasp
+    pushes the link clear of it too (the links-apart pass) and passes every exact check."""
+    import cxopt.sim.pregrasp as P
+
+    g = read_grasps(REPO / "results" / "physics" / "solver_allegro_sphere.jsonl")[1]
+    base = load_instance("allegro_sphere")
+    cfg = configuration_of(base, g)
+    links = {c.link for c in g.contacts}
+    free = np.zeros(base.hand.nq, bool)
+    free[base.free_indices] = True
+    q_open = P._opened(PregraspChecker(base), cfg, links, RETREAT, free)
+    opened = Configuration(base, q_open, cfg.poses)
+    moves = {lk: opened.link_placement(lk).translation - cfg.link_placement(lk).translation for lk in links}
+    lk = max(moves, key=lambda k: np.linalg.norm(moves[k]))
+    c = cfg.link_placement(lk).translation + 1.7 * moves[lk]
+    text = (REPO / "instances" / "allegro_sphere.toml").read_text().replace('name = "allegro_sphere"', 'name = "post"')
+    inst = load_instance(write_toml(text + '\n[[obstacles]]\nname = "post"\nshape = "box"\nframe = "hand"\n'
+                                    f'half_extents = [0.004, 0.004, 0.004]\nposition = [{c[0]}, {c[1]}, {c[2]}]\n'))
+    checker = PregraspChecker(inst)
+    at = configuration_of(inst, g)
+    assert not any(s.contains(at) for s in checker.obstacles)                                  # clear at the grasp
+    assert any(s.contains(Configuration(inst, q_open, cfg.poses)) for s in checker.obstacles)  # in the way
+    rec = pregrasp_record(at, g.contacts, checker)
+    assert rec["joints"] is not None, rec["reason"]
+    q1 = np.array([rec["joints"][j] for j in inst.hand.joint_names])
+    for t in (0.0, *PATH):
+        assert not any(s.contains(Configuration(inst, q1 + t * (at.q - q1), cfg.poses)) for s in checker.obstacles)

@@ -5,8 +5,8 @@ the grasp itself (``cxopt validate --set approach=pregrasp`` starts here instead
 for replays that approach. The payloads stay where the grasp has them and the instance's free
 joints open (frozen ones keep their values): each contact point on a link that they move along
 its normal retreats ``retreat`` along the payload's outward normal, no other link enters a
-payload and (when links would collide otherwise) no two links come nearer than
-:data:`SELF_CLEARANCE` (Gauss–Newton steps on coal's
+payload and (when they would collide otherwise) no two links and no link and obstacle come
+nearer than :data:`SELF_CLEARANCE` (Gauss–Newton steps on coal's
 exact distances: least-norm joint steps Δq with nᵀJ(q)Δq the distance still missing, J the
 Jacobian of the witness point), clipped to the joint limits. The pose is kept only when, on
 exact geometry, every retreating contact link ends at least ``retreat``/2 from the payloads, and
@@ -39,7 +39,7 @@ TRIES = 3
 PATH = tuple(k / 16 for k in range(1, 16))   # intermediate poses of the approach checked, besides the pregrasp
 PATH_SLACK = 1e-4              # [m] on the path a link may be this much deeper than at the grasp
 STEPS = 8                      # Gauss–Newton steps of the opening
-SELF_CLEARANCE = 5e-4         # [m] two links nearer than this are pushed apart by the opening steps
+SELF_CLEARANCE = 5e-4          # [m] links (or a link and an obstacle) nearer than this are pushed apart
 MOVES = 1e-9                   # [m/rad] a contact row below this: no joint moves the point along its normal
 
 
@@ -124,10 +124,10 @@ def pregrasp_record(cfg, contacts, checker: PregraspChecker | None = None) -> di
     reason = ""
     for k in range(TRIES):
         r = RETREAT / 2 ** k
-        for apart in (False, True):      # the links pushed apart only when they collided without it
+        for apart in (False, True):      # links pushed apart only when they collided without it
             q1 = _opened(checker, cfg, retreating, r, free, apart)
             reason, clearance = _checked(checker, cfg, q1, retreating, r, at_grasp)
-            if not reason.startswith("self-collision"):
+            if not reason.startswith(("self-collision", "collision")):
                 break
         if not reason:
             return {**record, "joints": dict(zip(hand.joint_names, q1.tolist())), "retreat": r,
@@ -150,20 +150,23 @@ def _checked(checker: PregraspChecker, cfg, q1: np.ndarray, retreating: set[str]
     return reason, clearance
 
 
-def _self_rows(checker: PregraspChecker, cq, b: list) -> list[np.ndarray]:
-    """Rows nᵀ(J_b(p_b) − J_a(p_a)) of the hand's link pairs (the self-collision sets' pairs)
+def _apart_rows(checker: PregraspChecker, cq, b: list) -> list[np.ndarray]:
+    """Rows of the hand's link pairs (the self-collision sets' pairs) and link–obstacle pairs
     nearer than :data:`SELF_CLEARANCE` at configuration ``cq``, their targets (clearance − d)
-    appended to ``b``: p_a, p_b coal's witness points, n its normal from a to b."""
+    appended to ``b``: nᵀ(J_b(p_b) − J_a(p_a)) for links a, b, −nᵀJ_a(p_a) for link a and an
+    obstacle, p coal's witness points, n its normal from the first to the second."""
     hand = cq.instance.hand
     rows = []
-    for s in checker.self_sets:
-        pairs = s.pairs.place(cq.data)
+    placed = [s.pairs.place(cq.data) for s in checker.self_sets]
+    placed += [s.pairs.place(cq.data, [cq.obstacle_placement(s.k)]) for s in checker.obstacles]
+    for pairs in placed:
         for (ga, gb), res in zip(pairs.pairs, pairs.distances()):
             if res.min_distance >= SELF_CLEARANCE:
                 continue
-            la, lb = hand.link_of_geometry(ga), hand.link_of_geometry(gb)
-            Ja = hand.point_jacobian(cq.q, la, res.getNearestPoint1())
-            a = np.asarray(res.normal, float) @ (hand.point_jacobian(cq.q, lb, res.getNearestPoint2()) - Ja)
+            a = -hand.point_jacobian(cq.q, hand.link_of_geometry(ga), res.getNearestPoint1())
+            if not isinstance(gb, tuple):               # another link, not an obstacle
+                a = a + hand.point_jacobian(cq.q, hand.link_of_geometry(gb), res.getNearestPoint2())
+            a = np.asarray(res.normal, float) @ a
             if np.linalg.norm(a) > MOVES:
                 rows.append(a)
                 b.append(SELF_CLEARANCE - res.min_distance)
@@ -173,7 +176,8 @@ def _self_rows(checker: PregraspChecker, cq, b: list) -> list[np.ndarray]:
 def _opened(checker: PregraspChecker, cfg, links: set[str], r: float, free: np.ndarray,
             apart: bool = False) -> np.ndarray:
     """Joints [rad] with each of ``links`` about ``r`` [m] from the payloads, no other link
-    inside one and, with ``apart``, no two links nearer than :data:`SELF_CLEARANCE` (:func:`_self_rows`):
+    inside one and, with ``apart``, no two links and no link and obstacle nearer than
+    :data:`SELF_CLEARANCE` (:func:`_apart_rows`):
     Gauss–Newton steps on the exact distances d (least-norm Δq over the ``free`` joints (mask,
     shape=(nq,)) with nᵀJΔq = r − d for each of ``links`` nearer than r and = −d for any other
     link with d < 0, J the Jacobian of its witness point, n the payload's outward normal there),
@@ -193,7 +197,7 @@ def _opened(checker: PregraspChecker, cfg, links: set[str], r: float, free: np.n
                     rows.append(a)
                     b.append(goal - d.distance)
         if apart:
-            rows += _self_rows(checker, cq, b)
+            rows += _apart_rows(checker, cq, b)
         if not rows or not free.any():
             break
         dq = np.zeros(len(q))
