@@ -29,6 +29,12 @@ class Configuration:
     def nominal(cls, instance: Instance) -> "Configuration":
         return cls(instance, instance.q_nominal, [(p.position, p.quaternion) for p in instance.payloads])
 
+    @classmethod
+    def of_grasp(cls, instance: Instance, grasp) -> "Configuration":
+        """A grasp record's joints and payload poses (a :class:`~cxopt.grasp.Grasp` of ``instance``)."""
+        q = np.array([grasp.joints[j] for j in instance.hand.joint_names], dtype=float)
+        return cls(instance, q, [(o["position"], o["quaternion"]) for o in grasp.objects])
+
     def link_placement(self, link: str) -> pin.SE3:
         """Placement of a link's body frame in the hand root frame."""
         return self.data.oMf[self.instance.hand.model.getFrameId(link, pin.BODY)]

@@ -155,6 +155,30 @@ def _parse(d: Any, source: Path, where: str) -> Grasp:
                  obstacles=obstacles, frame=need(d, "frame", str, source, where) if "frame" in d else "")
 
 
+POSES = ("grasp", "pregrasp", "squeeze")
+_NO_POSE = {"squeeze": "files before 2026-12-23 have none",
+            "pregrasp": "files before the night of 2026-12-23 and unverified grasps have none"}
+
+
+def pose_joints(grasp: Grasp, pose: str, joints: list[str], source=None, where: str = "", hint: str = "") -> np.ndarray:
+    """Joint values [rad] in the order of ``joints`` of one of the file's :data:`POSES`: the
+    grasp's own ``joints``, or its ``pregrasp`` / ``squeeze`` record's, every one a finite
+    number; ResultFileError naming ``where`` + the key otherwise (``hint``: what to do instead)."""
+    values, key = grasp.joints, "joints"
+    if pose != "grasp":
+        rec, key = getattr(grasp, pose), f"{pose}.joints"
+        values = rec.get("joints")
+        if not isinstance(values, dict):
+            why = rec.get("reason") or _NO_POSE[pose]
+            raise ResultFileError(source, f"{where}{key}", f"no {pose} pose ({why})" + (f": {hint}" if hint else ""))
+    for j in joints:
+        v = values.get(j)
+        if not is_number(v):
+            raise ResultFileError(source, f"{where}{key}.{j}", "missing (every movable URDF joint is needed)"
+                                  if j not in values else f"must be a finite number [rad], got {v!r}")
+    return np.array([values[j] for j in joints], dtype=float)
+
+
 def read_grasps(path: str | Path, allow_empty: bool = True) -> list[Grasp]:
     """Read a ``.json`` (one grasp or a list) or ``.jsonl`` file; :class:`ResultFileError` on bad
     input, and on a file without a grasp (an empty list or ``.jsonl``) unless ``allow_empty``."""

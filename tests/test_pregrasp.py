@@ -8,7 +8,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cxopt.compare.metrics import configuration_of
 from cxopt.configuration import Configuration
 from cxopt.errors import ResultFileError
 from cxopt.grasp import Contact, read_grasps
@@ -49,7 +48,7 @@ def test_the_committed_pregrasps_are_open_and_collision_free(name):
     for g in grasps:
         rec = g.pregrasp
         assert set(rec) == {"joints", "retreat", "clearance", "staying", "path_checked", "reason"}
-        cfg = configuration_of(inst, g)
+        cfg = Configuration.of_grasp(inst, g)
         again = pregrasp_record(cfg, g.contacts, checker)
         assert again["reason"] == rec["reason"] and again["retreat"] == rec["retreat"]
         if rec["joints"] is None:
@@ -76,7 +75,7 @@ def test_a_palm_contact_stays_and_the_fingers_open():
     fingertip contacts retreat."""
     g = read_grasps(REPO / "results" / "physics" / "solver_allegro_sphere.jsonl")[0]
     inst = load_instance(g.instance)
-    cfg = configuration_of(inst, g)
+    cfg = Configuration.of_grasp(inst, g)
     palm = Contact(link=inst.hand.root, object=g.contacts[0].object, point=list(g.contacts[0].point),
                    normal=list(g.contacts[0].normal), signed_distance=0.0)
     rec = pregrasp_record(cfg, [*g.contacts, palm])
@@ -107,7 +106,7 @@ def test_an_obstacle_in_the_way_of_the_opening_is_steered_around(write_toml):
 
     g = read_grasps(REPO / "results" / "physics" / "solver_allegro_sphere.jsonl")[1]
     base = load_instance("allegro_sphere")
-    cfg = configuration_of(base, g)
+    cfg = Configuration.of_grasp(base, g)
     links = {c.link for c in g.contacts}
     free = np.zeros(base.hand.nq, bool)
     free[base.free_indices] = True
@@ -120,7 +119,7 @@ def test_an_obstacle_in_the_way_of_the_opening_is_steered_around(write_toml):
     inst = load_instance(write_toml(text + '\n[[obstacles]]\nname = "post"\nshape = "box"\nframe = "hand"\n'
                                     f'half_extents = [0.004, 0.004, 0.004]\nposition = [{c[0]}, {c[1]}, {c[2]}]\n'))
     checker = PregraspChecker(inst)
-    at = configuration_of(inst, g)
+    at = Configuration.of_grasp(inst, g)
     assert not any(s.contains(at) for s in checker.obstacles)                                  # clear at the grasp
     assert any(s.contains(Configuration(inst, q_open, cfg.poses)) for s in checker.obstacles)  # in the way
     rec = pregrasp_record(at, g.contacts, checker)

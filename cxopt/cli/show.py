@@ -7,25 +7,17 @@ from dataclasses import replace
 from pathlib import Path
 
 from ..errors import InputError
-from ..grasp import read_grasps
+from ..grasp import POSES, pose_joints, read_grasps
 from ..grasp_hand import check_grasp_hand, urdf_warning
 from .outputs import check_file, writing
 
 
-POSES = ("grasp", "pregrasp", "squeeze")
-
-
 def posed(grasp, pose: str, source, where: str = ""):
-    """``grasp`` with its joints replaced by its ``pose`` record's (``pregrasp`` / ``squeeze``);
-    InputError naming the grasp when the file has no such pose for it."""
+    """``grasp`` with its joints those of its ``pose`` (:func:`cxopt.grasp.pose_joints`)."""
     if pose == "grasp":
         return grasp
-    rec = getattr(grasp, pose)
-    joints = rec.get("joints")
-    if not isinstance(joints, dict):
-        why = rec.get("reason") or "not in the file"
-        raise InputError(source, f"{where}{pose}.joints", f"no {pose} pose ({why}): use another --pose")
-    return replace(grasp, joints={**grasp.joints, **joints})
+    names = list(grasp.joints)
+    return replace(grasp, joints=dict(zip(names, pose_joints(grasp, pose, names, source, where, "use another --pose").tolist())))
 
 
 def register(sub):

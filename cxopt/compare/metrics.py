@@ -29,11 +29,6 @@ class Row:
     gap: float
 
 
-def configuration_of(instance, grasp: Grasp) -> Configuration:
-    q = np.array([grasp.joints[j] for j in instance.hand.joint_names])
-    return Configuration(instance, q, [(o["position"], o["quaternion"]) for o in grasp.objects])
-
-
 def claimed_links(instance, grasp: Grasp, near: dict[str, float]) -> list[str]:
     """The links a grasp claims to touch with (see the module doc); ``near``: each link's
     smallest signed distance to a payload [m]."""
@@ -51,7 +46,7 @@ def row_of(instance, grasp: Grasp, finder: ContactFinder | None = None) -> Row:
     """The :class:`Row` of a grasp, distances on exact geometry."""
     finder = finder or ContactFinder(instance)
     near: dict[str, float] = {}
-    for d in finder.distances(configuration_of(instance, grasp)):
+    for d in finder.distances(Configuration.of_grasp(instance, grasp)):
         near[d.link] = min(near.get(d.link, np.inf), d.distance)
     gap = max([0.0] + [near[lk] for lk in claimed_links(instance, grasp, near)])
     pen = grasp.verification.get("max_penetration")

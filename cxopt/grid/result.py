@@ -20,7 +20,7 @@ def grid_grasps(run: GridRun, top: int | None = 10, total_time: float | None = N
     inst = run.instance
     space = CXSpace(inst)
     verifier = Verifier(inst)
-    checker = PregraspChecker(inst)
+    checker = PregraspChecker(inst, verifier.finder, verifier.sets)
     order = run.order if top is None else run.order[:top]
     res = run.axes.counts
     out = []

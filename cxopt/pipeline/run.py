@@ -151,7 +151,7 @@ class Pipeline:
 
     @cached_property
     def pregrasp_checker(self) -> PregraspChecker:
-        return PregraspChecker(self.instance)
+        return PregraspChecker(self.instance, self.verifier.finder, self.verifier.sets)
 
     @cached_property
     def space(self) -> CXSpace:

@@ -26,7 +26,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..errors import ResultFileError
-from ..grasp import Grasp, friction_edges, is_number
+from ..grasp import Grasp, friction_edges, pose_joints
 from ._mujoco import import_mujoco
 from .mjcf import SimModel, build_model
 from .params import DIRECTIONS, HoldParams
@@ -161,31 +161,13 @@ def squeeze_delta(mujoco, sm: SimModel, data, contacts, grasp: Grasp, params: Ho
 
 
 def file_squeeze(grasp: Grasp, joints: list[str], source=None, where: str = "") -> np.ndarray:
-    """The grasp file's squeeze pose [rad] in the order of ``joints`` (``squeeze.joints``, every
-    one of them a finite number); ResultFileError naming ``where`` + the key otherwise."""
-    pose = grasp.squeeze.get("joints")
-    if not isinstance(pose, dict):
-        raise ResultFileError(source, f"{where}squeeze.joints", "no squeeze pose in the file (files before "
-                                                                "2026-12-23 have none): use --set squeeze=balanced")
-    for j in joints:
-        v = pose.get(j)
-        if not is_number(v):
-            raise ResultFileError(source, f"{where}squeeze.joints.{j}", "missing (every movable URDF joint is needed)"
-                                  if j not in pose else f"must be a finite number [rad], got {v!r}")
-    return np.array([pose[j] for j in joints], dtype=float)
+    """The grasp file's squeeze pose [rad] in the order of ``joints`` (:func:`cxopt.grasp.pose_joints`)."""
+    return pose_joints(grasp, "squeeze", joints, source, where, "use --set squeeze=balanced")
 
 
 def file_pregrasp(grasp: Grasp, joints: list[str], source=None, where: str = "") -> np.ndarray:
-    """The grasp file's pregrasp pose [rad] in the order of ``joints`` (``pregrasp.joints``);
-    ResultFileError naming ``where`` + the key when the file has none for this grasp."""
-    pose = grasp.pregrasp.get("joints")
-    if not isinstance(pose, dict):
-        why = grasp.pregrasp.get("reason") or "files before the night of 2026-12-23 and unverified grasps have none"
-        raise ResultFileError(source, f"{where}pregrasp.joints", f"no pregrasp pose ({why}): use --set approach=none")
-    missing = next((j for j in joints if j not in pose), None)
-    if missing is not None:
-        raise ResultFileError(source, f"{where}pregrasp.joints.{missing}", "missing (every movable URDF joint is needed)")
-    return np.array([pose[j] for j in joints], dtype=float)
+    """The grasp file's pregrasp pose [rad] in the order of ``joints`` (:func:`cxopt.grasp.pose_joints`)."""
+    return pose_joints(grasp, "pregrasp", joints, source, where, "use --set approach=none")
 
 
 class Settled:

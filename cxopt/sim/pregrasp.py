@@ -46,10 +46,11 @@ MOVES = 1e-9                   # [m/rad] a contact row below this: no joint move
 class PregraspChecker:
     """The exact tests of one instance's pregrasp poses (built once per instance: ~10 ms)."""
 
-    def __init__(self, instance):
+    def __init__(self, instance, finder: ContactFinder | None = None, sets=None):
+        """``finder``, ``sets``: a :class:`~cxopt.sets.verify.Verifier`'s, to share (else built)."""
         self.instance = instance
-        self.finder = ContactFinder(instance)
-        sets = instance_sets(instance)
+        self.finder = finder if finder is not None else ContactFinder(instance)
+        sets = sets if sets is not None else instance_sets(instance)
         self.self_sets = [s for s in sets if isinstance(s, (FingerSelfCollision, FingerPairCollision))]
         self.obstacles = [s for s in sets if isinstance(s, ObstacleCollision)]
 
@@ -94,9 +95,9 @@ def pregrasp_record(cfg, contacts, checker: PregraspChecker | None = None) -> di
     ``retreat`` [m]: the retreat that passed (0 when none); ``clearance`` [m]: the smallest exact
     distance of the retreating contact links to the payloads there (None when no pose passed);
     ``staying``: the contact links whose contact point no free joint moves along its normal
-    (the palm; a point on a joint axis): they stay in contact; ``path_checked``: the fractions of the path from
-    the pregrasp to the grasp checked (the pregrasp is 0, the grasp 1); ``reason``: why no pose
-    passed ("" when one did). ``{}`` without contacts.
+    (the palm; a point on a joint axis): they stay in contact; ``path_checked``: the fractions
+    of the path from the pregrasp to the grasp checked (the pregrasp is 0, the grasp 1);
+    ``reason``: why no pose passed ("" when one did). ``{}`` without contacts.
     """
     if not contacts:
         return {}
@@ -104,21 +105,20 @@ def pregrasp_record(cfg, contacts, checker: PregraspChecker | None = None) -> di
     hand = inst.hand
     checker = checker if checker is not None and checker.instance is inst else PregraspChecker(inst)
     q = np.asarray(cfg.q, float)
-    rows, staying, retreating = [], set(), set()
+    staying, retreating = set(), set()
     free = np.zeros(len(q), bool)
     free[inst.free_indices] = True
     for c in contacts:
         n = np.asarray(c.normal, float)
         a = (n / (np.linalg.norm(n) or 1.0)) @ hand.point_jacobian(q, c.link, c.point)
         if np.linalg.norm(a[free]) > MOVES:
-            rows.append(a)
             retreating.add(c.link)
         else:
             staying.add(c.link)
     staying -= retreating            # a link with one movable contact row retreats
     record = {"joints": None, "retreat": 0.0, "clearance": None, "staying": sorted(staying),
               "path_checked": [0.0, *PATH], "reason": ""}
-    if not rows:
+    if not retreating:
         return {**record, "reason": "no contact is one that the free joints move along its normal"}
     at_grasp = checker.depths(cfg)
     reason = ""
@@ -225,7 +225,7 @@ def main(argv=None) -> int:
         inst = load_instance(grasps[0].instance)
         checker, times, found = PregraspChecker(inst), [], 0
         for g in grasps:
-            cfg = Configuration(inst, g.q(inst.hand.joint_names), [(o["position"], o["quaternion"]) for o in g.objects])
+            cfg = Configuration.of_grasp(inst, g)
             t0 = time.perf_counter()
             found += pregrasp_record(cfg, g.contacts, checker).get("joints") is not None
             times.append(time.perf_counter() - t0)
