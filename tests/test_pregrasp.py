@@ -127,3 +127,24 @@ def test_an_obstacle_in_the_way_of_the_opening_is_steered_around(write_toml):
     q1 = np.array([rec["joints"][j] for j in inst.hand.joint_names])
     for t in (0.0, *PATH):
         assert not any(s.contains(Configuration(inst, q1 + t * (at.q - q1), cfg.poses)) for s in checker.obstacles)
+
+
+def test_the_tools_recount_the_committed_files_and_refuse_bad_input(tmp_path, capsys):
+    """``python -m cxopt.sim.pregrasp`` counts the pregrasps found again as the files have them;
+    ``python -m cxopt.sim.versus`` sets two validate files side by side; bad input is one line, 2."""
+    from cxopt.sim import pregrasp, versus
+
+    src = REPO / "results" / "physics" / "solver_paper_utah_mit_sphere.jsonl"
+    found = sum(g.pregrasp.get("joints") is not None for g in read_grasps(src))
+    assert pregrasp.main([str(src)]) == 0
+    assert f"pregrasp for {found} of 4 verified grasps" in capsys.readouterr().out
+    physics = REPO / "results" / "physics"
+    lines = versus.versus(physics / "validate.json", physics / "validate_pregrasp.json")
+    n = sum(g.pregrasp.get("joints") is not None for f in physics.glob("solver_*.jsonl") for g in read_grasps(f))
+    assert lines[-1].startswith(f"all: {n} in both") and lines[-1].endswith(f"the same outcome {n}")
+    bad = tmp_path / "x.json"
+    bad.write_text("{}")
+    for tool, argv in ((versus, [str(bad), str(bad)]), (pregrasp, [str(bad)])):
+        assert tool.main(argv) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "error:" in err[0]

@@ -10,6 +10,8 @@ lines do. Its subparsers (``add_subparsers``) are of the same class, so one pars
 from __future__ import annotations
 
 import argparse
+import sys
+from collections.abc import Callable
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -18,3 +20,16 @@ class OneLineParser(argparse.ArgumentParser):
     def error(self, message: str):
         line = " ".join(str(message).split())          # argparse wraps some messages over lines
         self.exit(2, f"{self.prog}: error: {line} (see {self.prog} --help)\n")
+
+
+def one_line_errors(prog: str, run: Callable[[], int]) -> int:
+    """``run()``'s exit code; a :class:`~cxopt.errors.CxoptError` it raises (a bad file, a
+    missing URDF link, no MuJoCo) is one line ``<prog>: error: <message>`` on stderr and 2, as
+    ``cxopt`` itself does for bad input (the ``python -m cxopt.…`` tools' main)."""
+    from ..errors import CxoptError
+
+    try:
+        return run()
+    except CxoptError as e:
+        print(f"{prog}: error: {e}", file=sys.stderr)
+        return 2

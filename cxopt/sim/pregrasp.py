@@ -18,17 +18,22 @@ passes, the record has no joints and says why. A contact no free joint moves alo
 (on the palm, or on a joint axis) stays: a replay approaches it with the wrist, which the grasp
 file does not hold.
 
-    python -m cxopt.sim.pregrasp FILE...   # per grasp file: the pregrasps found again, and their time
+    python -m cxopt.sim.pregrasp FILE... [--instances DIR]   # per file and in all: pregrasps found again,
+                                                            # their retreats, why not, their time
 """
 
 from __future__ import annotations
 
 import sys
 import time
+from collections import Counter
+from pathlib import Path
 
 import numpy as np
 
 from ..configuration import Configuration
+from ..grasp import read_grasps
+from ..instance import load_instance
 from ..sets.contacts import ContactFinder
 from ..sets.collection import instance_sets
 from ..sets.obstacles import ObstacleCollision
@@ -207,32 +212,69 @@ def _opened(checker: PregraspChecker, cfg, links: set[str], r: float, free: np.n
         q = np.clip(step, hand.lower, hand.upper)
     return q
 
+def reason_kind(reason: str) -> str:
+    """The kind of a record's ``reason`` ("" when a pose passed): short of the retreat, deeper
+    than at the grasp, self-collision, obstacle collision, no contact to retreat."""
+    if not reason:
+        return ""
+    for words, kind in (("retreating contact link only", "short"), (" deep in ", "deeper"),
+                        ("self-collision", "self-collision"), ("collision", "obstacle"),
+                        ("no contact is one", "none retreats")):
+        if words in reason:
+            return kind
+    return "other"
+
+
 def main(argv=None) -> int:
-    """Per grasp file: how many of its grasps the pregrasp is found for, computed again from the
-    file's joints and contacts (its instance loaded by name), and the median time a grasp."""
-    from ..cli.parser import OneLineParser
-    from ..grasp import read_grasps
-    from ..instance import load_instance
+    """Per grasp file, and over all: for how many verified grasps the pregrasp is found,
+    computed again from the file's joints and contacts (its instance loaded by name), at which
+    retreat, why not for the others (:func:`reason_kind`), and the median time a grasp."""
+    from ..cli.parser import OneLineParser, one_line_errors
 
     p = OneLineParser(prog="python -m cxopt.sim.pregrasp", description=main.__doc__.split("\n")[0])
     p.add_argument("files", nargs="+")
+    p.add_argument("--instances", metavar="DIR", help="look for <instance>.toml here first (e.g. the YCB "
+                                                       "instances in the cxopt cache)")
     args = p.parse_args(argv)
-    for f in args.files:
+    return one_line_errors(p.prog, lambda: _report(args.files, args.instances))
+
+
+def _report(files: list[str], instances: str | None) -> int:
+    """:func:`main`'s lines for ``files``, instances looked up in the folder ``instances`` first."""
+    total = {"grasps": 0, "found": 0, "retreats": Counter(), "reasons": Counter()}
+
+    def tally(d: dict) -> str:
+        retreats = ", ".join(f"{n} at {r * 1e3:g} mm" for r, n in sorted(d["retreats"].items(), reverse=True))
+        reasons = ", ".join(f"{n} {k}" for k, n in d["reasons"].most_common())
+        return (f"pregrasp for {d['found']} of {d['grasps']} verified grasps ({retreats or 'none'})"
+                + (f"; without: {reasons}" if reasons else ""))
+
+    for f in files:
         grasps = [g for g in read_grasps(f) if g.verified]
         if not grasps:
             print(f"{f}: no verified grasp")
             continue
-        inst = load_instance(grasps[0].instance)
-        checker, times, found = PregraspChecker(inst), [], 0
+        name = grasps[0].instance
+        local = Path(instances) / f"{name}.toml" if instances else None
+        inst = load_instance(local if local is not None and local.is_file() else name)
+        checker, times = PregraspChecker(inst), []
+        mine = {"grasps": len(grasps), "found": 0, "retreats": Counter(), "reasons": Counter()}
         for g in grasps:
             cfg = Configuration.of_grasp(inst, g)
             t0 = time.perf_counter()
-            found += pregrasp_record(cfg, g.contacts, checker).get("joints") is not None
+            rec = pregrasp_record(cfg, g.contacts, checker)
             times.append(time.perf_counter() - t0)
-        print(f"{f}: pregrasp for {found} of {len(grasps)} verified grasps, median {1e3 * np.median(times):.1f} ms "
-              f"a grasp ({sum(times):.2f} s in all)")
+            if rec.get("joints") is not None:
+                mine["found"] += 1
+                mine["retreats"][rec["retreat"]] += 1
+            else:
+                mine["reasons"][reason_kind(rec.get("reason", ""))] += 1
+        for k in total:
+            total[k] += mine[k]
+        print(f"{f}: {tally(mine)}; median {1e3 * np.median(times):.1f} ms a grasp ({sum(times):.2f} s in all)")
+    if len(files) > 1:
+        print(f"all: {tally(total)}")
     return 0
-
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -20,8 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..cli.parser import OneLineParser
-from ..errors import CxoptError, ResultFileError
+from ..cli.parser import OneLineParser, one_line_errors
+from ..errors import ResultFileError
 from ..grasp import is_number, read_grasps
 from ..textfile import read_text
 
@@ -149,12 +149,7 @@ def main(argv=None) -> int:
     p = OneLineParser(prog="python -m cxopt.sim.stats", description=__doc__.splitlines()[0])
     p.add_argument("file", help="a cxopt validate --out file (.json)")
     a = p.parse_args(argv)
-    try:
-        print(format_stats(hold_stats(a.file)))
-    except CxoptError as e:
-        print(f"cxopt: {e}", file=sys.stderr)
-        return 2
-    return 0
+    return one_line_errors(p.prog, lambda: print(format_stats(hold_stats(a.file))) or 0)
 
 
 if __name__ == "__main__":
