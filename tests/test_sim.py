@@ -652,3 +652,55 @@ def test_trace_of_a_push_is_the_hold_tests_push(good, tmp_path, capsys):
         assert main(argv) == 2
         err = capsys.readouterr().err
         assert len(err.strip().splitlines()) == 1 and err.startswith("cxopt:")
+
+
+CUBE_DAE = """<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+<asset><unit name="meter" meter="1"/><up_axis>Z_UP</up_axis></asset>
+<library_geometries><geometry id="cube"><mesh>
+<source id="p"><float_array id="pa" count="24">-1 -1 -1 1 -1 -1 1 1 -1 -1 1 -1 -1 -1 1 1 -1 1 1 1 1 -1 1 1</float_array>
+<technique_common><accessor source="#pa" count="8" stride="3"><param name="X" type="float"/>
+<param name="Y" type="float"/><param name="Z" type="float"/></accessor></technique_common></source>
+<vertices id="v"><input semantic="POSITION" source="#p"/></vertices>
+<triangles count="12"><input semantic="VERTEX" source="#v" offset="0"/>
+<p>0 2 1 0 3 2 4 5 6 4 6 7 0 1 5 0 5 4 1 2 6 1 6 5 2 3 7 2 7 6 3 0 4 3 4 7</p></triangles>
+</mesh></geometry></library_geometries>
+<library_visual_scenes><visual_scene id="s"><node id="n"><instance_geometry url="#cube"/></node>
+</visual_scene></library_visual_scenes><scene><instance_visual_scene url="#s"/></scene></COLLADA>
+"""
+PALM_BOX = '<box size="0.0408 0.1130 0.095"/>'
+
+
+def test_a_dae_collision_mesh_is_simulated_as_the_solver_reads_it(good, tmp_path, run_cli):
+    """MuJoCo decodes STL/OBJ/MSH only: a DAE link mesh is read with coal's loader (as the hand
+    model reads it) and given to MuJoCo as an OBJ. The Allegro palm's box as a DAE cube scaled to
+    it: MuJoCo's palm geom has the box's corners, and the grasp holds as with the box. An
+    unreadable DAE is one line naming the link."""
+    import mujoco
+
+    text = Path(good.hand_urdf).read_text()
+    assert text.count(PALM_BOX) == 1
+    (tmp_path / "cube.dae").write_text(CUBE_DAE)
+    urdf = tmp_path / "hand.urdf"
+    urdf.write_text(text.replace(PALM_BOX, '<mesh filename="cube.dae" scale="0.0204 0.0565 0.0475"/>'))
+    g = copy.deepcopy(good)
+    g.hand_urdf = str(urdf)
+    sm = build_model(g)
+    d = mujoco.MjData(sm.model)
+    d.qpos[:] = sm.initial_qpos()
+    mujoco.mj_forward(sm.model, d)
+    palm = mujoco.mj_name2id(sm.model, mujoco.mjtObj.mjOBJ_BODY, "palm_link")
+    (geom,) = [k for k in range(sm.model.ngeom) if sm.model.geom_bodyid[k] == palm]
+    assert sm.model.geom_type[geom] == mujoco.mjtGeom.mjGEOM_MESH
+    m = sm.model.geom_dataid[geom]
+    verts = sm.model.mesh_vert[sm.model.mesh_vertadr[m]:sm.model.mesh_vertadr[m] + sm.model.mesh_vertnum[m]]
+    world = d.geom_xpos[geom] + verts @ d.geom_xmat[geom].reshape(3, 3).T     # palm_link is the world
+    corners = np.array([-0.0093, 0.0, -0.0475]) + np.array(np.meshgrid(*[[-1, 1]] * 3)).reshape(3, -1).T \
+        * [0.0204, 0.0565, 0.0475]
+    assert len(world) == 8 and max(np.min(np.linalg.norm(world - c, axis=1)) for c in corners) < 1e-6   # float32
+    assert hold_test(g).passed == hold_test(good).passed
+
+    (tmp_path / "cube.dae").write_text("<COLLADA>not a mesh")
+    code, out, err = run_cli("validate", write_grasps(tmp_path / "g.jsonl", [g]))
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert str(urdf) in err and "link palm_link" in err and "cube.dae" in err

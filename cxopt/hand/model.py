@@ -76,6 +76,15 @@ def _read_tree(urdf: Path, mesh_dirs: list[str] | None = None) -> UrdfTree:
     return UrdfTree(roots[0], parent, joint_of, jtype, limits)
 
 
+def assimp_reason(message: str) -> str | None:
+    """assimp's reason, on one line, in coal's mesh loader error ``message`` (a page: the C++
+    file, function and line, the reason and a hint); None if it is not such a message."""
+    if "mesh_loader" not in message or "message:" not in message:
+        return None
+    said = message.split("message:", 1)[1].split("Hint:", 1)[0]
+    return "; ".join(line.strip() for line in said.splitlines() if line.strip())
+
+
 def _load_error(urdf: Path, message: str, package_dirs: list[str]) -> HandError:
     """Pinocchio's failure as a one-line HandError; a missing mesh names its link and the folders
     searched (Pinocchio looks a relative or ``package://`` mesh path up in ``package_dirs``), a
@@ -86,10 +95,9 @@ def _load_error(urdf: Path, message: str, package_dirs: list[str]) -> HandError:
     if link:
         return HandError(urdf, f"link {link}", f"mesh file {missing.group(1)!r} not found (looked up in "
                          f"{', '.join(package_dirs)})")
-    if "mesh_loader" in message and "message:" in message:
-        said = message.split("message:", 1)[1].split("Hint:", 1)[0]
-        reason = "; ".join(line.strip() for line in said.splitlines() if line.strip())
-        file = re.search(r"(?:in file|resource) (\S+)", said)
+    reason = assimp_reason(message)
+    if reason is not None:
+        file = re.search(r"(?:in file|resource) ([^\s;]+)", reason)
         link = file and _mesh_file_link(urdf, Path(file.group(1)), package_dirs)
         if link:
             return HandError(urdf, f"link {link[0]}", f"mesh file {link[1]!r} is not a mesh assimp can read ({reason})")

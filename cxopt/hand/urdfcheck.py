@@ -231,7 +231,7 @@ def mesh_link(robot: ET.Element, filename: str) -> str | None:
     return None
 
 
-# what assimp (coal's mesh loader) reads, by file name ending; MuJoCo reads STL and OBJ
+# what assimp (coal's mesh loader) reads, by file name ending (MuJoCo gets other formats as OBJ: cxopt.sim.meshfiles)
 MESH_SUFFIXES = (".stl", ".obj", ".dae", ".ply", ".off", ".3ds", ".fbx", ".gltf", ".glb", ".x3d", ".3mf",
                  ".blend", ".x", ".ms3d", ".ac", ".ase", ".lwo", ".lws", ".b3d", ".irrmesh", ".md2", ".md3",
                  ".smd", ".q3o", ".xgl", ".zgl", ".ifc", ".ter", ".nff", ".raw", ".cob")

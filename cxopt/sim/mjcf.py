@@ -9,6 +9,7 @@ hand root frame is MuJoCo's world frame.
 
 from __future__ import annotations
 
+import tempfile
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,6 +20,7 @@ from ..errors import HandError, ResultFileError
 from ..grasp import Grasp
 from ..hand.resources import resolve_package_uri
 from ._mujoco import import_mujoco
+from .meshfiles import mesh_as_obj, mujoco_decodes
 from .params import HoldParams
 from .payload import payload_geometry
 
@@ -38,7 +40,6 @@ class SimModel:
     """
 
     model: object
-    spec: object
     joints: list[str]
     qadr: np.ndarray
     dofadr: np.ndarray
@@ -60,8 +61,10 @@ class SimModel:
         return qpos
 
 
-def urdf_for_mujoco(urdf: Path, source=None) -> str:
-    """The URDF text with visuals removed, mesh paths absolute, and MuJoCo compiler options."""
+def urdf_for_mujoco(urdf: Path, source=None, mesh_folder: Path | None = None) -> str:
+    """The URDF text with visuals removed, mesh paths absolute, and MuJoCo compiler options. A
+    collision mesh MuJoCo cannot decode (e.g. DAE) is written as an OBJ in ``mesh_folder``
+    (:mod:`cxopt.sim.meshfiles`), which must then outlive every compile of the model."""
     try:
         robot = ET.parse(urdf).getroot()
     except (ET.ParseError, OSError) as exc:
@@ -75,6 +78,11 @@ def urdf_for_mujoco(urdf: Path, source=None) -> str:
                 path = resolve_package_uri(name, [urdf.parent, *urdf.parents], source=source or urdf)
             else:
                 path = (urdf.parent / name.removeprefix("file://")).resolve()
+            if not mujoco_decodes(path) and path.is_file():
+                if mesh_folder is None:
+                    raise HandError(urdf, f"link {link.get('name')}", f"mesh file {name!r}: MuJoCo cannot "
+                                    "read its format and no folder was given for an OBJ copy")
+                path = mesh_as_obj(path, mesh_folder, urdf, link.get("name"))
             mesh.set("filename", str(path))
     for old in robot.findall("mujoco"):
         robot.remove(old)
@@ -128,8 +136,15 @@ def build_model(grasp: Grasp, params: HoldParams = HoldParams(), source=None) ->
     urdf = Path(grasp.hand_urdf)
     if not urdf.is_file():
         raise ResultFileError(source, "hand_urdf", f"URDF not found: {urdf}")
+    with tempfile.TemporaryDirectory(prefix="cxopt-mujoco-meshes-") as folder:
+        return _build(mujoco, grasp, urdf, params, source, Path(folder))
+
+
+def _build(mujoco, grasp: Grasp, urdf: Path, params: HoldParams, source, mesh_folder: Path) -> SimModel:
+    """:func:`build_model`, with ``mesh_folder`` for OBJ copies of meshes MuJoCo cannot decode
+    (it holds them while the model compiles; the compiled model keeps their data)."""
     try:
-        spec = mujoco.MjSpec.from_string(urdf_for_mujoco(urdf, source))
+        spec = mujoco.MjSpec.from_string(urdf_for_mujoco(urdf, source, mesh_folder))
     except ValueError as exc:
         raise HandError(urdf, "", f"MuJoCo cannot load it ({exc})") from None
 
@@ -198,7 +213,7 @@ def build_model(grasp: Grasp, params: HoldParams = HoldParams(), source=None) ->
         fj = model.body_jntadr[b]
         pqadr.append(np.arange(model.jnt_qposadr[fj], model.jnt_qposadr[fj] + 7))
     hand = [g for g in range(model.ngeom) if model.geom_bodyid[g] not in bodies]
-    return SimModel(model=model, spec=spec, joints=joints, qadr=qadr,
+    return SimModel(model=model, joints=joints, qadr=qadr,
                     dofadr=np.array([model.jnt_dofadr[i] for i in jid]), q0=q0, payload_names=names,
                     payload_bodies=bodies, payload_geoms=pgeoms, payload_qadr=pqadr, hand_geoms=hand,
                     masses=[float(obj["mass"]) for obj in grasp.objects], mesh_excess=excess,
