@@ -179,6 +179,12 @@ def pose_joints(grasp: Grasp, pose: str, joints: list[str], source=None, where: 
     return np.array([values[j] for j in joints], dtype=float)
 
 
+def pregrasp_wrist(grasp: Grasp) -> np.ndarray:
+    """The hand root's move [m] shape=(3,) at the file's pregrasp, in the hand root frame at the
+    grasp (zeros without a ``wrist``: the fingers alone open; checked when read)."""
+    return np.array(grasp.pregrasp.get("wrist", [0.0, 0.0, 0.0]), dtype=float)
+
+
 def read_grasps(path: str | Path, allow_empty: bool = True) -> list[Grasp]:
     """Read a ``.json`` (one grasp or a list) or ``.jsonl`` file; :class:`ResultFileError` on bad
     input, and on a file without a grasp (an empty list or ``.jsonl``) unless ``allow_empty``."""

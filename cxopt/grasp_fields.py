@@ -69,12 +69,21 @@ def urdf_sha_field(d: dict, source: Path, where: str) -> str:
     return v
 
 
+MAX_WRIST = 1.0        # [m] a pregrasp's wrist move beyond this is another unit (mm, cm), not a move
+
+
 def pregrasp_field(d: dict, source: Path, where: str) -> dict:
     """The optional ``pregrasp`` record: an object whose ``joints``, when not null, name finite
-    numbers [rad] (what a replay reads of it)."""
+    numbers [rad], and whose ``wrist``, when given, is 3 finite numbers [m] within
+    :data:`MAX_WRIST` (what a replay reads of it)."""
     if "pregrasp" not in d:
         return {}
     rec = need(d, "pregrasp", dict, source, where)
+    if "wrist" in rec:
+        w = vector(rec, "wrist", 3, source, f"{where}pregrasp.")
+        if np.linalg.norm(w) > MAX_WRIST:
+            raise ResultFileError(source, f"{where}pregrasp.wrist", f"a move of {np.linalg.norm(w):g} m: must be "
+                                  f"within {MAX_WRIST:g} m (the wrist's move [m] in the hand root frame)")
     joints = rec.get("joints")
     if joints is not None:
         if not isinstance(joints, dict):

@@ -43,11 +43,12 @@ def test_the_committed_pregrasps_are_open_and_collision_free(name):
     self-collision or obstacle contact; the record is what the code computes now."""
     grasps = read_grasps(REPO / "results" / "physics" / name)
     inst = load_instance(grasps[0].instance)
+    assert not inst.obstacles               # the wrist moves the payloads alone in the hand's frame
     checker = PregraspChecker(inst)
     opened = 0
     for g in grasps:
         rec = g.pregrasp
-        assert set(rec) == {"joints", "retreat", "clearance", "staying", "path_checked", "reason"}
+        assert set(rec) == {"joints", "wrist", "retreat", "clearance", "staying", "path_checked", "reason"}
         cfg = Configuration.of_grasp(inst, g)
         again = pregrasp_record(cfg, g.contacts, checker)
         assert again["reason"] == rec["reason"] and again["retreat"] == rec["retreat"]
@@ -57,31 +58,54 @@ def test_the_committed_pregrasps_are_open_and_collision_free(name):
         opened += 1
         q1 = np.array([rec["joints"][j] for j in inst.hand.joint_names])
         np.testing.assert_allclose(q1, [again["joints"][j] for j in inst.hand.joint_names], atol=1e-9)
+        np.testing.assert_allclose(rec["wrist"], again["wrist"], atol=1e-12)
         assert np.all(q1 >= inst.hand.lower) and np.all(q1 <= inst.hand.upper)
         frozen = np.setdiff1d(np.arange(len(q1)), inst.free_indices)
         np.testing.assert_array_equal(q1[frozen], cfg.q[frozen])          # frozen joints keep their values
+        wrist = np.array(rec["wrist"])
+        assert np.linalg.norm(wrist) in (0.0, pytest.approx(rec["retreat"], abs=1e-12))
+        assert not (wrist.any() and rec["staying"])                      # the wrist leaves no contact behind
+        moved = lambda w: [(t - w, quat) for t, quat in cfg.poses]      # noqa: E731  the hand moved by w
         retreating = {c.link for c in g.contacts} - set(rec["staying"])
         assert rec["retreat"] in (RETREAT, RETREAT / 2, RETREAT / 4) and rec["clearance"] >= rec["retreat"] / 2
         at_grasp = {(d.link, d.payload): max(-d.distance, 0.0) for d in Verifier(inst).finder.distances(cfg)}
-        assert not _exact_faults(inst, q1, cfg.poses, retreating, rec["retreat"] / 2, at_grasp)
+        assert not _exact_faults(inst, q1, moved(wrist), retreating, rec["retreat"] / 2, at_grasp)
         assert rec["path_checked"] == [0.0, *PATH] and len(PATH) >= 15
         for t in PATH:
-            assert not _exact_faults(inst, q1 + t * (cfg.q - q1), cfg.poses, retreating, None, at_grasp)
+            assert not _exact_faults(inst, q1 + t * (cfg.q - q1), moved((1 - t) * wrist), retreating, None, at_grasp)
     assert opened >= len(grasps) // 2
 
 
-def test_a_palm_contact_stays_and_the_fingers_open():
-    """A contact on a link no joint moves (the palm) stays in the record's ``staying``; the
-    fingertip contacts retreat."""
-    g = read_grasps(REPO / "results" / "physics" / "solver_allegro_sphere.jsonl")[0]
+def test_a_palm_contact_is_left_by_the_wrist(monkeypatch):
+    """A contact on a link no joint moves (the palm): the wrist moves the hand back along its
+    normal by the retreat, so no contact stays, and the fingertips open; the palm alone too. A
+    palm contact that the wrist cannot leave stays in ``staying`` when the fingers alone open."""
+    import cxopt.sim.pregrasp as P
+
+    g = read_grasps(REPO / "results" / "physics" / "solver_allegro_sphere.jsonl")[1]
     inst = load_instance(g.instance)
     cfg = Configuration.of_grasp(inst, g)
+    n = np.asarray(g.contacts[0].normal)
     palm = Contact(link=inst.hand.root, object=g.contacts[0].object, point=list(g.contacts[0].point),
-                   normal=list(g.contacts[0].normal), signed_distance=0.0)
+                   normal=list(n), signed_distance=0.0)
+    for contacts in ([*g.contacts, palm], [palm]):
+        rec = pregrasp_record(cfg, contacts)
+        assert rec["joints"] is not None and rec["staying"] == [] and rec["reason"] == ""
+        np.testing.assert_allclose(rec["wrist"], rec["retreat"] * n / np.linalg.norm(n), atol=1e-12)
+    real = P._tries
+
+    def no_wrist(checker, cfg, links, free, direction, at_grasp):
+        if np.any(direction):
+            return None, None, 0.0, None, "at a 2.5 mm retreat: (the wrist cannot move here)"
+        return real(checker, cfg, links, free, direction, at_grasp)
+
+    monkeypatch.setattr(P, "_tries", no_wrist)
     rec = pregrasp_record(cfg, [*g.contacts, palm])
-    assert rec["staying"] == [inst.hand.root]
-    only = pregrasp_record(cfg, [palm])
-    assert only["joints"] is None and "no contact is one that the free joints move" in only["reason"]
+    assert rec["joints"] is not None and rec["staying"] == [inst.hand.root] and not np.any(rec["wrist"])
+    rec = pregrasp_record(cfg, [palm])
+    assert rec["joints"] is None and rec["reason"] == ("no contact is one that the free joints move along its "
+                                                      "normal; with the wrist, at a 2.5 mm retreat: (the wrist cannot move here)")
+    assert P.reason_kind(rec["reason"]) == "none retreats"
     assert pregrasp_record(cfg, []) == {}
 
 
@@ -90,7 +114,9 @@ def test_the_reader_checks_the_pregrasp_joints(tmp_path):
     d = json.loads(src.read_text().splitlines()[0])
     d["hand_urdf"] = str(Path(read_grasps(src)[0].hand_urdf))
     for bad, key in ((["a"], "pregrasp"), ({"joints": [1.0]}, "pregrasp.joints"),
-                     ({"joints": {"joint_0.0": "x"}}, "pregrasp.joints.joint_0.0")):
+                     ({"joints": {"joint_0.0": "x"}}, "pregrasp.joints.joint_0.0"),
+                     ({"joints": None, "wrist": [0.0, "x", 0.0]}, "pregrasp.wrist"),
+                     ({"joints": None, "wrist": [0.0, 0.0, 10.0]}, "pregrasp.wrist")):
         f = tmp_path / "g.json"
         f.write_text(json.dumps({**d, "pregrasp": bad}))
         with pytest.raises(ResultFileError, match=key.replace(".", r"\.")):
@@ -127,6 +153,12 @@ def test_an_obstacle_in_the_way_of_the_opening_is_steered_around(write_toml):
     q1 = np.array([rec["joints"][j] for j in inst.hand.joint_names])
     for t in (0.0, *PATH):
         assert not any(s.contains(Configuration(inst, q1 + t * (at.q - q1), cfg.poses)) for s in checker.obstacles)
+    w = np.array([0.003, -0.002, 0.01])                 # the hand moved by w: payload and obstacle at −w
+    moved = P.WristConfiguration(inst, at.q, at.poses, w)
+    np.testing.assert_allclose(moved.obstacle_placement(0).translation, c - w, atol=1e-15)
+    np.testing.assert_allclose(moved.payload_placement(0).translation, at.payload_placement(0).translation - w,
+                               atol=1e-15)
+    np.testing.assert_allclose(at.obstacle_placement(0).translation, c, atol=1e-15)   # not changed in place
 
 
 def test_the_tools_recount_the_committed_files_and_refuse_bad_input(tmp_path, capsys):

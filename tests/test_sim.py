@@ -441,6 +441,26 @@ def test_an_approach_from_the_pregrasp_closes_the_hand_first(good, tmp_path, run
     assert code == 2 and "pregrasp" in err and len(err.strip().splitlines()) == 1
 
 
+
+def test_an_approach_moves_the_wrist_back_from_the_pregrasp(good):
+    """A pregrasp ``wrist`` moves the hand root (a MuJoCo mocap body then) by it at the start of
+    the approach and back to its place on the way: the hand 1 cm back from the ball, open, still
+    closes to a grasp that holds, and the root ends where it is fixed without a wrist; moved
+    so that a fingertip starts at the ball's centre instead, the hand knocks the ball away."""
+    from cxopt.sim.hold import settle
+
+    g = copy.deepcopy(good)
+    ball = np.asarray(g.objects[0]["position"], float)
+    g.pregrasp = {"joints": dict(g.joints), "wrist": (-0.01 * ball / np.linalg.norm(ball)).tolist()}
+    st, _ = settle(g, HoldParams(approach="pregrasp"))
+    assert st.sm.root_mocap >= 0 and np.allclose(st.data.mocap_pos[st.sm.root_mocap], 0.0)
+    assert build_model(g).root_mocap == -1                      # fixed unless approaching with a wrist
+    assert hold_test(g, HoldParams(approach="pregrasp")).passed
+    tip = next(c.point for c in g.contacts if c.link == TIPS[0])
+    g.pregrasp["wrist"] = (ball - np.asarray(tip)).tolist()
+    knocked = hold_test(g, HoldParams(approach="pregrasp"))
+    assert not knocked.passed and knocked.settle_displacement > 5e-3
+
 def test_validate_cli(good, tmp_path, run_cli):
     path = write_grasps(tmp_path / "g.jsonl", [good])
     code, out, _ = run_cli("validate", path, "--json", "--out", tmp_path / "v.json", "--figure", tmp_path / "s.png")

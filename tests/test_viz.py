@@ -105,6 +105,12 @@ def test_show_draws_the_pregrasp_and_squeeze_poses(tmp_path, run_cli):
     g = next(x for x in read_grasps(src) if x.pregrasp.get("joints"))
     assert posed(g, "pregrasp", src).joints == {**g.joints, **g.pregrasp["joints"]} != g.joints
     assert posed(g, "grasp", src) is g
+    moved = copy.deepcopy(g)                     # the wrist 1 cm back: payloads and contacts move by −wrist
+    moved.pregrasp["wrist"] = [0.0, 0.0, -0.01]
+    at = posed(moved, "pregrasp", src)
+    np.testing.assert_allclose(np.subtract(at.objects[0]["position"], g.objects[0]["position"]), [0, 0, 0.01])
+    np.testing.assert_allclose(np.subtract(at.contacts[0].point, g.contacts[0].point), [0, 0, 0.01])
+    assert posed(moved, "squeeze", src).objects == g.objects
     path = write_grasps(tmp_path / "g.json", [g])
     sizes = {}
     for pose in ("grasp", "pregrasp", "squeeze"):

@@ -6,18 +6,30 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
+
 from ..errors import InputError
-from ..grasp import POSES, pose_joints, read_grasps
+from ..grasp import POSES, pose_joints, pregrasp_wrist, read_grasps
 from ..grasp_hand import check_grasp_hand, urdf_warning
 from .outputs import check_file, writing
 
 
 def posed(grasp, pose: str, source, where: str = ""):
-    """``grasp`` with its joints those of its ``pose`` (:func:`cxopt.grasp.pose_joints`)."""
+    """``grasp`` with its joints those of its ``pose`` (:func:`cxopt.grasp.pose_joints`); at
+    the pregrasp, with the payloads and obstacles moved by −``wrist`` in the hand's frame
+    (:func:`cxopt.grasp.pregrasp_wrist`: the hand root moved by it), the contact points with them."""
     if pose == "grasp":
         return grasp
     names = list(grasp.joints)
-    return replace(grasp, joints=dict(zip(names, pose_joints(grasp, pose, names, source, where, "use another --pose").tolist())))
+    joints = dict(zip(names, pose_joints(grasp, pose, names, source, where, "use another --pose").tolist()))
+    if pose != "pregrasp" or not pregrasp_wrist(grasp).any():
+        return replace(grasp, joints=joints)
+    wrist = pregrasp_wrist(grasp)
+    moved = lambda solids: [{**o, "position": (np.asarray(o["position"], float) - wrist).tolist()}  # noqa: E731
+                            for o in solids]
+    contacts = [replace(c, point=(np.asarray(c.point, float) - wrist).tolist()) for c in grasp.contacts]
+    return replace(grasp, joints=joints, objects=moved(grasp.objects), obstacles=moved(grasp.obstacles),
+                   contacts=contacts)
 
 
 def register(sub):
@@ -34,7 +46,8 @@ def register(sub):
                    help="MuJoCo offscreen OpenGL, Matplotlib 3-D, or auto (MuJoCo if it can render here)")
     p.add_argument("--pose", default="grasp", choices=POSES,
                    help="the hand at the grasp's joints (default), at the file's pregrasp (open) or squeeze pose; "
-                        "payloads and contacts as in the grasp")
+                        "payloads and contacts as in the grasp (with a pregrasp's wrist move: where they "
+                        "are in the moved hand's frame)")
     p.add_argument("--view", type=float, nargs=2, metavar=("AZIMUTH", "ELEVATION"),
                    help="camera direction [deg] (default: chosen to show the contacts)")
     p.add_argument("--slice", nargs=2, metavar=("COORD1", "COORD2"),

@@ -83,9 +83,10 @@ def run(args) -> int:
     rows = []
     for k, g in enumerate(report.grasps):
         pen = g.verification.get("max_penetration", 0.0)
-        opened = g.pregrasp.get("joints") is not None
-        rows.append([k, f"{g.quality['value']:.4f}", _contact_links(g, inst),
-                     f"{pen * 1e3:.3f}", f"{g.pregrasp['retreat'] * 1e3:g}" if opened else "-",
+        retreat = "-"
+        if g.pregrasp.get("joints") is not None:
+            retreat = f"{g.pregrasp['retreat'] * 1e3:g}" + (" (wrist)" if any(g.pregrasp.get("wrist", ())) else "")
+        rows.append([k, f"{g.quality['value']:.4f}", _contact_links(g, inst), f"{pen * 1e3:.3f}", retreat,
                      f"{g.solver['time'] * 1e3:.1f}"])
     print(f"\n{len(report.grasps)} verified grasps ({g.quality['measure']}), best first:")
     print(format_table(["#", "Q", "contacts (links)", "max penetration [mm]", "pregrasp retreat [mm]", "solve [ms]"], rows))

@@ -3,8 +3,9 @@
 1. Build the MuJoCo model (:func:`cxopt.sim.mjcf.build_model`): hand root fixed, every joint a
    position servo targeting the grasp's joint values, each payload a free body at its pose.
 2. Reject the grasp if a hand geom penetrates a payload deeper than ``max_penetration``.
-3. With ``approach="pregrasp"``, first the hand is set open at the file's pregrasp pose and its
-   targets ramped to the grasp's joints. Squeeze: ramp the targets to q + Δq, then settle. Δq presses the grasp's contacts
+3. With ``approach="pregrasp"``, first the hand is set open at the file's pregrasp pose (its
+   root moved by the pregrasp's ``wrist``, if any: a kinematic mocap body) and its targets
+   ramped to the grasp's joints, the root back to its place. Squeeze: ramp the targets to q + Δq, then settle. Δq presses the grasp's contacts
    ``squeeze_depth`` into the payload on average, along the grasp's internal forces (balanced:
    no net wrench on the payload) or along the contact normals (:mod:`cxopt.sim.squeeze`); or
    the targets are the file's own squeeze pose (``squeeze="file"``).
@@ -26,7 +27,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..errors import ResultFileError
-from ..grasp import Grasp, friction_edges, pose_joints
+from ..grasp import Grasp, friction_edges, pose_joints, pregrasp_wrist
 from ._mujoco import import_mujoco
 from .mjcf import SimModel, build_model
 from .params import DIRECTIONS, HoldParams
@@ -213,12 +214,18 @@ def settle(grasp: Grasp, params: HoldParams = HoldParams(),
         target = clip(sm.q0 + dq)
     if params.approach == "pregrasp":          # start open, close to the grasp, then squeeze
         open_q = file_pregrasp(grasp, sm.joints, source)
+        wrist = pregrasp_wrist(grasp) if sm.root_mocap >= 0 else np.zeros(3)
+        home = d.mocap_pos[sm.root_mocap].copy() if sm.root_mocap >= 0 else None
         d.qpos[sm.qadr] = open_q
         d.qvel[:] = 0.0
+        if home is not None:
+            d.mocap_pos[sm.root_mocap] = home + wrist
         mujoco.mj_forward(m, d)
         n_ramp = max(1, round(params.approach_time / params.timestep))
         for k in range(1, n_ramp + 1):
             d.ctrl[:] = clip(open_q + (sm.q0 - open_q) * (k / n_ramp))
+            if home is not None:                # the wrist moves back on a straight line with them
+                d.mocap_pos[sm.root_mocap] = home + wrist * (1 - k / n_ramp)
             mujoco.mj_step(m, d)
     n_ramp = max(1, round(params.squeeze_time / params.timestep))
     for k in range(1, n_ramp + 1):

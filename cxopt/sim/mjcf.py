@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import HandError, ResultFileError
-from ..grasp import Grasp
+from ..grasp import Grasp, pregrasp_wrist
 from ..hand.resources import resolve_package_uri
 from ._mujoco import import_mujoco
 from .meshfiles import mesh_as_obj, mujoco_decodes
@@ -36,7 +36,10 @@ class SimModel:
     body ids per object; ``payload_geoms`` geom ids per object; ``hand_geoms`` every hand geom id;
     ``payload_qadr`` the 7 qpos addresses (position, wxyz quaternion) of each payload's free joint;
     ``masses`` [kg] per object; ``mesh_excess`` hull excess of a mesh payload's pieces (0 if exact),
-    ``mesh_deviation`` [m] how far their hulls reach outside its surface (0 if exact).
+    ``mesh_deviation`` [m] how far their hulls reach outside its surface (0 if exact);
+    ``root_mocap``: the mocap index of the hand root when it moves (an approach with the
+    pregrasp's ``wrist``; it is then MuJoCo's mocap body, kinematic, at the world origin), −1
+    when it is fixed.
     """
 
     model: object
@@ -52,6 +55,7 @@ class SimModel:
     masses: list[float]
     mesh_excess: list[float]
     mesh_deviation: list[float]
+    root_mocap: int = -1
 
     def initial_qpos(self) -> np.ndarray:
         """The grasp's configuration as a MuJoCo qpos, shape=(nq,) (payload poses from ``qpos0``;
@@ -148,6 +152,9 @@ def _build(mujoco, grasp: Grasp, urdf: Path, params: HoldParams, source, mesh_fo
     except ValueError as exc:
         raise HandError(urdf, "", f"MuJoCo cannot load it ({exc})") from None
 
+    root = spec.worldbody.first_body()
+    if params.approach == "pregrasp" and np.any(pregrasp_wrist(grasp) != 0.0):
+        root.mocap = True            # the wrist moves it during the approach; fixed after
     opt = spec.option
     opt.timestep = params.timestep
     opt.gravity = [0.0, 0.0, -9.81] if params.gravity else [0.0, 0.0, 0.0]
@@ -217,4 +224,4 @@ def _build(mujoco, grasp: Grasp, urdf: Path, params: HoldParams, source, mesh_fo
                     dofadr=np.array([model.jnt_dofadr[i] for i in jid]), q0=q0, payload_names=names,
                     payload_bodies=bodies, payload_geoms=pgeoms, payload_qadr=pqadr, hand_geoms=hand,
                     masses=[float(obj["mass"]) for obj in grasp.objects], mesh_excess=excess,
-                    mesh_deviation=deviation)
+                    mesh_deviation=deviation, root_mocap=int(model.body_mocapid[model.body(root.name).id]))

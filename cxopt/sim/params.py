@@ -65,8 +65,9 @@ class HoldParams:
             of a payload at the start are taken as the contacts [m].
         approach: where the hand starts: ``"none"`` at the grasp itself (cxopt's protocol), or
             ``"pregrasp"`` at the grasp file's pregrasp pose (its ``pregrasp.joints``, the open
-            hand, payloads at the grasp's poses), the targets then ramped to the grasp over
-            ``approach_time`` before the squeeze (DexGraspBench's pregrasp → grasp → squeeze).
+            hand, its root moved by ``pregrasp.wrist`` if any, payloads at the grasp's poses),
+            the targets (and the root) then ramped to the grasp over ``approach_time`` before the
+            squeeze (DexGraspBench's pregrasp → grasp → squeeze).
         approach_time: ramp time of the targets from the pregrasp to the grasp [s].
         squeeze_time: ramp time of the targets from the grasp to the squeeze [s].
         settle_time: time held after the ramp, before any external force [s].

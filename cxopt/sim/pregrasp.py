@@ -13,10 +13,17 @@ exact geometry, every retreating contact link ends at least ``retreat``/2 from t
 there and at the :data:`PATH` fractions of the straight joint-space path from it to the grasp no
 link is deeper in a payload than at the grasp itself by more than :data:`PATH_SLACK` (a link
 apart from the payloads at the grasp: not more than that inside), no two links collide (the instance's
-self-collision sets) and none touches an obstacle. Else 5 mm and 2.5 mm are tried; if none
-passes, the record has no joints and says why. A contact no free joint moves along its normal
-(on the palm, or on a joint axis) stays: a replay approaches it with the wrist, which the grasp
-file does not hold.
+self-collision sets) and none touches an obstacle. Else 5 mm and 2.5 mm are tried.
+
+A contact no free joint moves along its normal (on the palm, or on a joint axis) is left by the
+wrist: the hand root moves ``retreat`` along the mean normal of those contacts (``wrist``, in the
+hand root frame at the grasp; payloads and obstacles stay where the grasp has them, so in the
+hand's frame they move by −``wrist``), the fingers open as above, every contact link must end at
+least ``retreat``/2 from the payloads, and the path checked moves the wrist back with the joints.
+If that fails at every retreat, the fingers alone (those contacts staying) are tried. A grasp
+with no such contact is tried with the fingers alone first, then, if its contacts' normals have
+a mean direction (:data:`WRIST_MEAN_NORMAL`), with the wrist along it. If nothing passes, the
+record has no joints and says why.
 
     python -m cxopt.sim.pregrasp FILE... [--instances DIR]   # per file and in all: pregrasps found again,
                                                             # their retreats, why not, their time
@@ -46,6 +53,24 @@ PATH_SLACK = 1e-4              # [m] on the path a link may be this much deeper 
 STEPS = 8                      # Gauss–Newton steps of the opening
 SELF_CLEARANCE = 5e-4          # [m] links (or a link and an obstacle) nearer than this are pushed apart
 MOVES = 1e-9                   # [m/rad] a contact row below this: no joint moves the point along its normal
+WRIST_MEAN_NORMAL = 0.3        # |mean of the contact normals| needed to try the wrist when no contact stays
+
+
+class WristConfiguration(Configuration):
+    """A configuration with the hand root moved by ``wrist`` [m] shape=(3,) (in its frame at the
+    grasp) from where the grasp has it: payloads given at their grasp poses and hand-fixed
+    obstacles appear moved by −``wrist`` in the hand's frame (payload-fixed ones with their payload)."""
+
+    def __init__(self, instance, q, poses, wrist):
+        self.wrist = np.asarray(wrist, float)
+        super().__init__(instance, q, [(np.asarray(t, float) - self.wrist, quat) for t, quat in poses])
+
+    def obstacle_placement(self, index: int):
+        M = super().obstacle_placement(index)
+        if self.instance.obstacles[index].frame == "hand":
+            M = M.copy()
+            M.translation = M.translation - self.wrist
+        return M
 
 
 class PregraspChecker:
@@ -96,13 +121,16 @@ def pregrasp_record(cfg, contacts, checker: PregraspChecker | None = None) -> di
     :class:`~cxopt.configuration.Configuration`) with its verified ``contacts``
     (:class:`~cxopt.grasp.Contact`, hand root frame), see the module doc:
 
-    ``joints``: every movable joint by name [rad], or None when no pose passed;
-    ``retreat`` [m]: the retreat that passed (0 when none); ``clearance`` [m]: the smallest exact
-    distance of the retreating contact links to the payloads there (None when no pose passed);
-    ``staying``: the contact links whose contact point no free joint moves along its normal
-    (the palm; a point on a joint axis): they stay in contact; ``path_checked``: the fractions
-    of the path from the pregrasp to the grasp checked (the pregrasp is 0, the grasp 1);
-    ``reason``: why no pose passed ("" when one did). ``{}`` without contacts.
+    ``joints``: every movable joint by name [rad], or None when no pose passed; ``wrist`` [m]
+    shape=(3,): the hand root's move at the pregrasp, in its frame at the grasp (zeros: the
+    fingers alone); ``retreat`` [m]: the retreat that passed (0 when none); ``clearance`` [m]:
+    the smallest exact distance of the retreating contact links to the payloads there (None
+    when no pose passed); ``staying``: the contact links the pregrasp leaves in contact (with
+    the fingers alone, those whose contact point no free joint moves along its normal: the
+    palm, a point on a joint axis); ``path_checked``: the fractions of the path from the
+    pregrasp to the grasp checked (the pregrasp is 0, the grasp 1); ``reason``: why no pose
+    passed ("" when one did; the fingers' reason, then the wrist's when it was tried).
+    ``{}`` without contacts.
     """
     if not contacts:
         return {}
@@ -110,47 +138,85 @@ def pregrasp_record(cfg, contacts, checker: PregraspChecker | None = None) -> di
     hand = inst.hand
     checker = checker if checker is not None and checker.instance is inst else PregraspChecker(inst)
     q = np.asarray(cfg.q, float)
-    staying, retreating = set(), set()
+    staying, retreating, normals = set(), set(), {}
     free = np.zeros(len(q), bool)
     free[inst.free_indices] = True
     for c in contacts:
         n = np.asarray(c.normal, float)
-        a = (n / (np.linalg.norm(n) or 1.0)) @ hand.point_jacobian(q, c.link, c.point)
+        n = n / (np.linalg.norm(n) or 1.0)
+        normals.setdefault(c.link, []).append(n)
+        a = n @ hand.point_jacobian(q, c.link, c.point)
         if np.linalg.norm(a[free]) > MOVES:
             retreating.add(c.link)
         else:
             staying.add(c.link)
     staying -= retreating            # a link with one movable contact row retreats
-    record = {"joints": None, "retreat": 0.0, "clearance": None, "staying": sorted(staying),
-              "path_checked": [0.0, *PATH], "reason": ""}
-    if not retreating:
-        return {**record, "reason": "no contact is one that the free joints move along its normal"}
+    record = {"joints": None, "wrist": [0.0, 0.0, 0.0], "retreat": 0.0, "clearance": None,
+              "staying": sorted(staying), "path_checked": [0.0, *PATH], "reason": ""}
     at_grasp = checker.depths(cfg)
+    stay_normal = _unit(sum(sum(normals[lk]) for lk in staying)) if staying else None
+    mean = sum(sum(v) for v in normals.values()) / sum(map(len, normals.values()))
+    mean_normal = _unit(mean) if np.linalg.norm(mean) >= WRIST_MEAN_NORMAL else None
+    fingers = (retreating, None)
+    modes = [(set(normals), stay_normal), fingers] if staying else [fingers, (set(normals), mean_normal)]
+    reasons = {}
+    for links, direction in modes:
+        if direction is None and links is not retreating:
+            continue                                   # no direction for the wrist
+        if not links:
+            reasons["fingers"] = "no contact is one that the free joints move along its normal"
+            continue
+        wrist = np.zeros(3) if direction is None else direction
+        q1, t, r, clearance, reason = _tries(checker, cfg, links, free, wrist, at_grasp)
+        if not reason:
+            return {**record, "joints": dict(zip(hand.joint_names, q1.tolist())), "wrist": t.tolist(),
+                    "retreat": r, "clearance": float(clearance),
+                    "staying": sorted(staying) if direction is None else []}
+        reasons["fingers" if direction is None else "wrist"] = reason
+    said = reasons.get("fingers", "")
+    if "wrist" in reasons:
+        said = f"{said}; with the wrist, {reasons['wrist']}" if said else f"with the wrist, {reasons['wrist']}"
+    return {**record, "reason": said}
+
+
+def _unit(v: np.ndarray) -> np.ndarray | None:
+    n = np.linalg.norm(v)
+    return v / n if n > 1e-9 else None
+
+
+def _tries(checker: PregraspChecker, cfg, links: set[str], free: np.ndarray, direction: np.ndarray,
+           at_grasp: dict):
+    """(joints [rad], wrist [m], retreat [m], clearance [m], "") of the first retreat of
+    :data:`RETREAT`, halved :data:`TRIES` − 1 times, at which ``links`` open and the pose passes
+    (:func:`_checked`), the wrist moved by retreat × ``direction`` (a unit vector, or zeros);
+    (None, …, why the last failed) when none does."""
     reason = ""
     for k in range(TRIES):
         r = RETREAT / 2 ** k
+        wrist = r * direction
         for apart in (False, True):      # links pushed apart only when they collided without it
-            q1 = _opened(checker, cfg, retreating, r, free, apart)
-            reason, clearance = _checked(checker, cfg, q1, retreating, r, at_grasp)
+            q1 = _opened(checker, cfg, links, r, free, apart, wrist)
+            reason, clearance = _checked(checker, cfg, q1, wrist, links, r, at_grasp)
             if not reason.startswith(("self-collision", "collision")):
                 break
         if not reason:
-            return {**record, "joints": dict(zip(hand.joint_names, q1.tolist())), "retreat": r,
-                    "clearance": float(clearance)}
+            return q1, wrist, r, clearance, ""
         reason = f"at a {r * 1e3:g} mm retreat: {reason}"
-    return {**record, "reason": reason}
+    return None, None, 0.0, None, reason
 
 
-def _checked(checker: PregraspChecker, cfg, q1: np.ndarray, retreating: set[str], r: float,
+def _checked(checker: PregraspChecker, cfg, q1: np.ndarray, wrist: np.ndarray, links: set[str], r: float,
              at_grasp: dict) -> tuple[str, float]:
-    """(what fails or "", the retreating links' clearance [m]) of the pregrasp joints ``q1``
-    [rad] and of the :data:`PATH` points from them to the grasp (:meth:`PregraspChecker.fault`)."""
+    """(what fails or "", the clearance [m] of ``links``) of the pregrasp joints ``q1`` [rad]
+    with the wrist moved by ``wrist`` [m], and of the :data:`PATH` points from there to the
+    grasp, joints and wrist on straight lines (:meth:`PregraspChecker.fault`)."""
     inst, q = cfg.instance, np.asarray(cfg.q, float)
-    reason, clearance = checker.fault(Configuration(inst, q1, cfg.poses), retreating, r / 2, at_grasp)
+    reason, clearance = checker.fault(WristConfiguration(inst, q1, cfg.poses, wrist), links, r / 2, at_grasp)
     for t in PATH:
         if reason:
             break
-        reason, _ = checker.fault(Configuration(inst, q1 + t * (q - q1), cfg.poses), retreating, None, at_grasp)
+        at = WristConfiguration(inst, q1 + t * (q - q1), cfg.poses, (1 - t) * wrist)
+        reason, _ = checker.fault(at, links, None, at_grasp)
         reason = reason and f"{reason}, {t:.3g} of the way to the grasp"
     return reason, clearance
 
@@ -179,8 +245,9 @@ def _apart_rows(checker: PregraspChecker, cq, b: list) -> list[np.ndarray]:
 
 
 def _opened(checker: PregraspChecker, cfg, links: set[str], r: float, free: np.ndarray,
-            apart: bool = False) -> np.ndarray:
-    """Joints [rad] with each of ``links`` about ``r`` [m] from the payloads, no other link
+            apart: bool = False, wrist: np.ndarray = np.zeros(3)) -> np.ndarray:
+    """Joints [rad] with each of ``links`` about ``r`` [m] from the payloads (the hand root
+    moved by ``wrist`` [m], :class:`WristConfiguration`), no other link
     inside one and, with ``apart``, no two links and no link and obstacle nearer than
     :data:`SELF_CLEARANCE` (:func:`_apart_rows`):
     Gauss–Newton steps on the exact distances d (least-norm Δq over the ``free`` joints (mask,
@@ -192,7 +259,7 @@ def _opened(checker: PregraspChecker, cfg, links: set[str], r: float, free: np.n
     q = np.asarray(cfg.q, float).copy()
     free = free.copy()
     for _ in range(STEPS):
-        cq = Configuration(inst, q, cfg.poses)
+        cq = WristConfiguration(inst, q, cfg.poses, wrist)
         rows, b = [], []
         for d in checker.finder.distances(cq):
             goal = r if d.link in links else 0.0
@@ -217,6 +284,7 @@ def reason_kind(reason: str) -> str:
     than at the grasp, self-collision, obstacle collision, no contact to retreat."""
     if not reason:
         return ""
+    reason = reason.split("; with the wrist,")[0]
     for words, kind in (("retreating contact link only", "short"), (" deep in ", "deeper"),
                         ("self-collision", "self-collision"), ("collision", "obstacle"),
                         ("no contact is one", "none retreats")):
@@ -228,7 +296,7 @@ def reason_kind(reason: str) -> str:
 def main(argv=None) -> int:
     """Per grasp file, and over all: for how many verified grasps the pregrasp is found,
     computed again from the file's joints and contacts (its instance loaded by name), at which
-    retreat, why not for the others (:func:`reason_kind`), and the median time a grasp."""
+    retreat, how many with a wrist move, why not for the others (:func:`reason_kind`), and the median time a grasp."""
     from ..cli.parser import OneLineParser, one_line_errors
 
     p = OneLineParser(prog="python -m cxopt.sim.pregrasp", description=main.__doc__.split("\n")[0])
@@ -241,12 +309,13 @@ def main(argv=None) -> int:
 
 def _report(files: list[str], instances: str | None) -> int:
     """:func:`main`'s lines for ``files``, instances looked up in the folder ``instances`` first."""
-    total = {"grasps": 0, "found": 0, "retreats": Counter(), "reasons": Counter()}
+    total = {"grasps": 0, "found": 0, "wrist": 0, "retreats": Counter(), "reasons": Counter()}
 
     def tally(d: dict) -> str:
         retreats = ", ".join(f"{n} at {r * 1e3:g} mm" for r, n in sorted(d["retreats"].items(), reverse=True))
         reasons = ", ".join(f"{n} {k}" for k, n in d["reasons"].most_common())
-        return (f"pregrasp for {d['found']} of {d['grasps']} verified grasps ({retreats or 'none'})"
+        wrist = f"; {d['wrist']} with a wrist move" if d["wrist"] else ""
+        return (f"pregrasp for {d['found']} of {d['grasps']} verified grasps ({retreats or 'none'}{wrist})"
                 + (f"; without: {reasons}" if reasons else ""))
 
     for f in files:
@@ -258,7 +327,7 @@ def _report(files: list[str], instances: str | None) -> int:
         local = Path(instances) / f"{name}.toml" if instances else None
         inst = load_instance(local if local is not None and local.is_file() else name)
         checker, times = PregraspChecker(inst), []
-        mine = {"grasps": len(grasps), "found": 0, "retreats": Counter(), "reasons": Counter()}
+        mine = {"grasps": len(grasps), "found": 0, "wrist": 0, "retreats": Counter(), "reasons": Counter()}
         for g in grasps:
             cfg = Configuration.of_grasp(inst, g)
             t0 = time.perf_counter()
@@ -266,6 +335,7 @@ def _report(files: list[str], instances: str | None) -> int:
             times.append(time.perf_counter() - t0)
             if rec.get("joints") is not None:
                 mine["found"] += 1
+                mine["wrist"] += bool(np.any(rec["wrist"]))
                 mine["retreats"][rec["retreat"]] += 1
             else:
                 mine["reasons"][reason_kind(rec.get("reason", ""))] += 1
