@@ -96,7 +96,7 @@ def test_a_palm_contact_is_left_by_the_wrist(monkeypatch):
 
     def no_wrist(checker, cfg, links, free, direction, at_grasp):
         if np.any(direction):
-            return None, None, 0.0, None, "at a 2.5 mm retreat: (the wrist cannot move here)"
+            return None, None, 0.0, None, "at a 2.5 mm retreat: (the wrist cannot move here)", []
         return real(checker, cfg, links, free, direction, at_grasp)
 
     monkeypatch.setattr(P, "_tries", no_wrist)

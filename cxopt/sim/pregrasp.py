@@ -20,10 +20,11 @@ wrist: the hand root moves ``retreat`` along the mean normal of those contacts (
 hand root frame at the grasp; payloads and obstacles stay where the grasp has them, so in the
 hand's frame they move by −``wrist``), the fingers open as above, every contact link must end at
 least ``retreat``/2 from the payloads, and the path checked moves the wrist back with the joints.
-If that fails at every retreat, the fingers alone (those contacts staying) are tried. A grasp
-with no such contact is tried with the fingers alone first, then, if its contacts' normals have
-a mean direction (:data:`WRIST_MEAN_NORMAL`), with the wrist along it. If nothing passes, the
-record has no joints and says why.
+If that fails at every retreat, the fingers alone (those contacts staying) are tried; a grasp
+with no such contact is tried so first. Then the wrist along the mean of all contact normals
+(when it has length :data:`WRIST_MEAN_NORMAL` or more), then along the mean normal of the contact
+links each failed opening of the fingers left short of ``retreat``/2 (a joint at its limit, a
+link between two payloads). If nothing passes, the record has no joints and says why.
 
     python -m cxopt.sim.pregrasp FILE... [--instances DIR]   # per file and in all: pregrasps found again,
                                                             # their retreats, why not, their time
@@ -154,28 +155,41 @@ def pregrasp_record(cfg, contacts, checker: PregraspChecker | None = None) -> di
     record = {"joints": None, "wrist": [0.0, 0.0, 0.0], "retreat": 0.0, "clearance": None,
               "staying": sorted(staying), "path_checked": [0.0, *PATH], "reason": ""}
     at_grasp = checker.depths(cfg)
-    stay_normal = _unit(sum(sum(normals[lk]) for lk in staying)) if staying else None
+    contact_links = set(normals)
+    along = lambda links: _unit(sum(sum(normals[lk]) for lk in links))   # noqa: E731  mean normal
     mean = sum(sum(v) for v in normals.values()) / sum(map(len, normals.values()))
-    mean_normal = _unit(mean) if np.linalg.norm(mean) >= WRIST_MEAN_NORMAL else None
-    fingers = (retreating, None)
-    modes = [(set(normals), stay_normal), fingers] if staying else [fingers, (set(normals), mean_normal)]
-    reasons = {}
-    for links, direction in modes:
-        if direction is None and links is not retreating:
-            continue                                   # no direction for the wrist
-        if not links:
-            reasons["fingers"] = "no contact is one that the free joints move along its normal"
-            continue
-        wrist = np.zeros(3) if direction is None else direction
-        q1, t, r, clearance, reason = _tries(checker, cfg, links, free, wrist, at_grasp)
+    reasons, tried = {}, []
+
+    def wrist_pose(direction):
+        """The record of the wrist moved along ``direction`` (None when it fails or was tried)."""
+        if direction is None or any(np.allclose(direction, u, atol=1e-9) for u in tried):
+            return None
+        tried.append(direction)
+        q1, t, r, clearance, reason, _ = _tries(checker, cfg, contact_links, free, direction, at_grasp)
+        if reason:
+            reasons["wrist"] = reason
+            return None
+        return {**record, "joints": dict(zip(hand.joint_names, q1.tolist())), "wrist": t.tolist(),
+                "retreat": r, "clearance": float(clearance), "staying": []}
+
+    if staying and (found := wrist_pose(along(staying))):
+        return found
+    short = []
+    if retreating:
+        q1, t, r, clearance, reason, short = _tries(checker, cfg, retreating, free, np.zeros(3), at_grasp)
         if not reason:
             return {**record, "joints": dict(zip(hand.joint_names, q1.tolist())), "wrist": t.tolist(),
-                    "retreat": r, "clearance": float(clearance),
-                    "staying": sorted(staying) if direction is None else []}
-        reasons["fingers" if direction is None else "wrist"] = reason
-    said = reasons.get("fingers", "")
+                    "retreat": r, "clearance": float(clearance)}
+        reasons["fingers"] = reason
+    else:
+        reasons["fingers"] = "no contact is one that the free joints move along its normal"
+    for direction in [_unit(mean) if np.linalg.norm(mean) >= WRIST_MEAN_NORMAL else None,
+                      *(along(links) for links in short)]:
+        if found := wrist_pose(direction):
+            return found
+    said = reasons["fingers"]
     if "wrist" in reasons:
-        said = f"{said}; with the wrist, {reasons['wrist']}" if said else f"with the wrist, {reasons['wrist']}"
+        said = f"{said}; with the wrist, {reasons['wrist']}"
     return {**record, "reason": said}
 
 
@@ -186,11 +200,14 @@ def _unit(v: np.ndarray) -> np.ndarray | None:
 
 def _tries(checker: PregraspChecker, cfg, links: set[str], free: np.ndarray, direction: np.ndarray,
            at_grasp: dict):
-    """(joints [rad], wrist [m], retreat [m], clearance [m], "") of the first retreat of
+    """(joints [rad], wrist [m], retreat [m], clearance [m], "", short) of the first retreat of
     :data:`RETREAT`, halved :data:`TRIES` − 1 times, at which ``links`` open and the pose passes
     (:func:`_checked`), the wrist moved by retreat × ``direction`` (a unit vector, or zeros);
-    (None, …, why the last failed) when none does."""
-    reason = ""
+    (None, None, 0, None, why the last failed, short) when none does. ``short``: per failed
+    retreat, the ``links`` its opening left nearer than retreat/2 to the payloads (empty sets
+    left out): the wrist may take those back."""
+    reason, short = "", []
+    inst = cfg.instance
     for k in range(TRIES):
         r = RETREAT / 2 ** k
         wrist = r * direction
@@ -200,9 +217,13 @@ def _tries(checker: PregraspChecker, cfg, links: set[str], free: np.ndarray, dir
             if not reason.startswith(("self-collision", "collision")):
                 break
         if not reason:
-            return q1, wrist, r, clearance, ""
+            return q1, wrist, r, clearance, "", short
+        near = {d.link for d in checker.finder.distances(WristConfiguration(inst, q1, cfg.poses, wrist))
+                if d.link in links and d.distance < r / 2}
+        if near:
+            short.append(near)
         reason = f"at a {r * 1e3:g} mm retreat: {reason}"
-    return None, None, 0.0, None, reason
+    return None, None, 0.0, None, reason, short
 
 
 def _checked(checker: PregraspChecker, cfg, q1: np.ndarray, wrist: np.ndarray, links: set[str], r: float,
