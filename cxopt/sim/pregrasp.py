@@ -125,8 +125,8 @@ def pregrasp_record(cfg, contacts, checker: PregraspChecker | None = None) -> di
     ``joints``: every movable joint by name [rad], or None when no pose passed; ``wrist`` [m]
     shape=(3,): the hand root's move at the pregrasp, in its frame at the grasp (zeros: the
     fingers alone); ``retreat`` [m]: the retreat that passed (0 when none); ``clearance`` [m]:
-    the smallest exact distance of the retreating contact links to the payloads there (None
-    when no pose passed); ``staying``: the contact links the pregrasp leaves in contact (with
+    the smallest exact distance of the retreating contact links (with a wrist move, of every
+    contact link) to the payloads there (None when no pose passed); ``staying``: the contact links the pregrasp leaves in contact (with
     the fingers alone, those whose contact point no free joint moves along its normal: the
     palm, a point on a joint axis); ``path_checked``: the fractions of the path from the
     pregrasp to the grasp checked (the pregrasp is 0, the grasp 1); ``reason``: why no pose
@@ -169,8 +169,11 @@ def pregrasp_record(cfg, contacts, checker: PregraspChecker | None = None) -> di
         if reason:
             reasons["wrist"] = reason
             return None
+        return found_pose(q1, t, r, clearance, [])
+
+    def found_pose(q1, t, r, clearance, stay) -> dict:
         return {**record, "joints": dict(zip(hand.joint_names, q1.tolist())), "wrist": t.tolist(),
-                "retreat": r, "clearance": float(clearance), "staying": []}
+                "retreat": r, "clearance": float(clearance), "staying": stay}
 
     if staying and (found := wrist_pose(along(staying))):
         return found
@@ -178,8 +181,7 @@ def pregrasp_record(cfg, contacts, checker: PregraspChecker | None = None) -> di
     if retreating:
         q1, t, r, clearance, reason, short = _tries(checker, cfg, retreating, free, np.zeros(3), at_grasp)
         if not reason:
-            return {**record, "joints": dict(zip(hand.joint_names, q1.tolist())), "wrist": t.tolist(),
-                    "retreat": r, "clearance": float(clearance)}
+            return found_pose(q1, t, r, clearance, sorted(staying))
         reasons["fingers"] = reason
     else:
         reasons["fingers"] = "no contact is one that the free joints move along its normal"
