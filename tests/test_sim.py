@@ -674,24 +674,10 @@ def test_trace_of_a_push_is_the_hold_tests_push(good, tmp_path, capsys):
         assert len(err.strip().splitlines()) == 1 and err.startswith("cxopt:")
 
 
-CUBE_DAE = """<?xml version="1.0" encoding="utf-8"?>
-<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
-<asset><unit name="meter" meter="1"/><up_axis>Z_UP</up_axis></asset>
-<library_geometries><geometry id="cube"><mesh>
-<source id="p"><float_array id="pa" count="24">-1 -1 -1 1 -1 -1 1 1 -1 -1 1 -1 -1 -1 1 1 -1 1 1 1 1 -1 1 1</float_array>
-<technique_common><accessor source="#pa" count="8" stride="3"><param name="X" type="float"/>
-<param name="Y" type="float"/><param name="Z" type="float"/></accessor></technique_common></source>
-<vertices id="v"><input semantic="POSITION" source="#p"/></vertices>
-<triangles count="12"><input semantic="VERTEX" source="#v" offset="0"/>
-<p>0 2 1 0 3 2 4 5 6 4 6 7 0 1 5 0 5 4 1 2 6 1 6 5 2 3 7 2 7 6 3 0 4 3 4 7</p></triangles>
-</mesh></geometry></library_geometries>
-<library_visual_scenes><visual_scene id="s"><node id="n"><instance_geometry url="#cube"/></node>
-</visual_scene></library_visual_scenes><scene><instance_visual_scene url="#s"/></scene></COLLADA>
-"""
 PALM_BOX = '<box size="0.0408 0.1130 0.095"/>'
 
 
-def test_a_dae_collision_mesh_is_simulated_as_the_solver_reads_it(good, tmp_path, run_cli):
+def test_a_dae_collision_mesh_is_simulated_as_the_solver_reads_it(good, tmp_path, run_cli, cube_dae):
     """MuJoCo decodes STL/OBJ/MSH only: a DAE link mesh is read with coal's loader (as the hand
     model reads it) and given to MuJoCo as an OBJ. The Allegro palm's box as a DAE cube scaled to
     it: MuJoCo's palm geom has the box's corners, and the grasp holds as with the box. An
@@ -700,7 +686,7 @@ def test_a_dae_collision_mesh_is_simulated_as_the_solver_reads_it(good, tmp_path
 
     text = Path(good.hand_urdf).read_text()
     assert text.count(PALM_BOX) == 1
-    (tmp_path / "cube.dae").write_text(CUBE_DAE)
+    cube_dae(tmp_path / "cube.dae")
     urdf = tmp_path / "hand.urdf"
     urdf.write_text(text.replace(PALM_BOX, '<mesh filename="cube.dae" scale="0.0204 0.0565 0.0475"/>'))
     g = copy.deepcopy(good)

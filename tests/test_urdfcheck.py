@@ -169,6 +169,23 @@ def test_a_link_mesh_is_its_convex_hull_to_the_nlp_and_to_coal(tmp_path):
     assert d == pytest.approx(-0.008 - 0.001, abs=1e-6)      # 8 mm inside the hull's nearest face (y = -8 mm)
 
 
+
+def test_a_dae_link_mesh_loads_as_its_hull(tmp_path, cube_dae):
+    """A COLLADA link mesh (README "Hands": any format assimp reads) with a scale: the hand
+    model's geometry of the link is the convex hull of the scaled cube's 8 corners."""
+    import coal
+    import numpy as np
+
+    cube_dae(tmp_path / "meshes" / "cube.dae")
+    hand = _hand(tmp_path, GOOD.replace('<sphere radius="0.008"/>',
+                                        '<mesh filename="meshes/cube.dae" scale="0.004 0.005 0.006"/>'))
+    (gid,) = hand.link_geometries["dist"]
+    geo = hand.collision_model.geometryObjects[gid].geometry
+    assert isinstance(geo, coal.ConvexBase)
+    corners = np.array(np.meshgrid(*[[-1, 1]] * 3)).reshape(3, -1).T * [0.004, 0.005, 0.006]
+    v = np.array([np.asarray(p, float) for p in geo.points()])
+    assert len(v) == 8 and max(np.min(np.linalg.norm(v - c, axis=1)) for c in corners) < 1e-12
+
 def test_a_flat_link_mesh_is_one_hand_error(tmp_path):
     """A mesh without volume has no convex hull (coal's hull builder would crash on it)."""
     import trimesh
