@@ -111,6 +111,9 @@ def test_show_draws_the_pregrasp_and_squeeze_poses(tmp_path, run_cli):
     np.testing.assert_allclose(np.subtract(at.objects[0]["position"], g.objects[0]["position"]), [0, 0, 0.01])
     np.testing.assert_allclose(np.subtract(at.contacts[0].point, g.contacts[0].point), [0, 0, 0.01])
     assert posed(moved, "squeeze", src).objects == g.objects
+    from cxopt.viz.picture import _title
+    assert _title(0, at, "pregrasp").endswith("pregrasp pose, wrist moved 10 mm")
+    assert _title(0, g, "pregrasp").endswith("· pregrasp pose")
     path = write_grasps(tmp_path / "g.json", [g])
     sizes = {}
     for pose in ("grasp", "pregrasp", "squeeze"):

@@ -33,7 +33,11 @@ def _title(index: int, grasp: Grasp, pose: str = "") -> str:
     bits = [f"#{index} {grasp.instance}", "verified" if grasp.verified else "not verified"]
     if isinstance(q, (int, float)):
         bits.append(f"Q={q:.3g}")
-    return " · ".join(bits + ([f"{pose} pose"] if pose else []))
+    if pose == "pregrasp" and np.any(wrist := np.asarray(grasp.pregrasp.get("wrist", [0.0] * 3), float)):
+        pose = f"pregrasp pose, wrist moved {np.linalg.norm(wrist) * 1e3:.3g} mm"
+    elif pose:
+        pose = f"{pose} pose"
+    return " · ".join(bits + ([pose] if pose else []))
 
 
 def grasp_picture(grasps: list[Grasp], indices: list[int], out: str | Path, renderer: str = "auto",
