@@ -113,7 +113,8 @@ def test_show_draws_the_pregrasp_and_squeeze_poses(tmp_path, run_cli):
     assert posed(moved, "squeeze", src).objects == g.objects
     from cxopt.viz.picture import _title
     assert _title(0, at, "pregrasp").endswith("pregrasp pose, wrist moved 10 mm")
-    assert _title(0, g, "pregrasp").endswith("· pregrasp pose")
+    moved.pregrasp["wrist"] = [0.0, 0.0, 0.0]
+    assert _title(0, moved, "pregrasp").endswith("· pregrasp pose")
     path = write_grasps(tmp_path / "g.json", [g])
     sizes = {}
     for pose in ("grasp", "pregrasp", "squeeze"):
