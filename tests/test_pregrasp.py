@@ -94,10 +94,10 @@ def test_a_palm_contact_is_left_by_the_wrist(monkeypatch):
         np.testing.assert_allclose(rec["wrist"], rec["retreat"] * n / np.linalg.norm(n), atol=1e-12)
     real = P._tries
 
-    def no_wrist(checker, cfg, links, free, direction, at_grasp):
+    def no_wrist(checker, cfg, links, free, direction, at_grasp, want_short=False):
         if np.any(direction):
             return None, None, 0.0, None, "at a 2.5 mm retreat: (the wrist cannot move here)", []
-        return real(checker, cfg, links, free, direction, at_grasp)
+        return real(checker, cfg, links, free, direction, at_grasp, want_short)
 
     monkeypatch.setattr(P, "_tries", no_wrist)
     rec = pregrasp_record(cfg, [*g.contacts, palm])

@@ -22,9 +22,9 @@ def posed(grasp, pose: str, source, where: str = ""):
         return grasp
     names = list(grasp.joints)
     joints = dict(zip(names, pose_joints(grasp, pose, names, source, where, "use another --pose").tolist()))
-    if pose != "pregrasp" or not pregrasp_wrist(grasp).any():
-        return replace(grasp, joints=joints)
     wrist = pregrasp_wrist(grasp)
+    if pose != "pregrasp" or not wrist.any():
+        return replace(grasp, joints=joints)
     moved = lambda solids: [{**o, "position": (np.asarray(o["position"], float) - wrist).tolist()}  # noqa: E731
                             for o in solids]
     contacts = [replace(c, point=(np.asarray(c.point, float) - wrist).tolist()) for c in grasp.contacts]

@@ -214,18 +214,18 @@ def settle(grasp: Grasp, params: HoldParams = HoldParams(),
         target = clip(sm.q0 + dq)
     if params.approach == "pregrasp":          # start open, close to the grasp, then squeeze
         open_q = file_pregrasp(grasp, sm.joints, source)
-        wrist = pregrasp_wrist(grasp) if sm.root_mocap >= 0 else np.zeros(3)
-        home = d.mocap_pos[sm.root_mocap].copy() if sm.root_mocap >= 0 else None
+        root = sm.root_mocap                   # >= 0: the wrist moves (build_model made it a mocap body)
+        if root >= 0:
+            home, wrist = d.mocap_pos[root].copy(), pregrasp_wrist(grasp)
+            d.mocap_pos[root] = home + wrist
         d.qpos[sm.qadr] = open_q
         d.qvel[:] = 0.0
-        if home is not None:
-            d.mocap_pos[sm.root_mocap] = home + wrist
         mujoco.mj_forward(m, d)
         n_ramp = max(1, round(params.approach_time / params.timestep))
         for k in range(1, n_ramp + 1):
             d.ctrl[:] = clip(open_q + (sm.q0 - open_q) * (k / n_ramp))
-            if home is not None:                # the wrist moves back on a straight line with them
-                d.mocap_pos[sm.root_mocap] = home + wrist * (1 - k / n_ramp)
+            if root >= 0:                      # the wrist moves back on a straight line with them
+                d.mocap_pos[root] = home + wrist * (1 - k / n_ramp)
             mujoco.mj_step(m, d)
     n_ramp = max(1, round(params.squeeze_time / params.timestep))
     for k in range(1, n_ramp + 1):

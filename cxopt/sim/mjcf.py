@@ -65,14 +65,15 @@ class SimModel:
         return qpos
 
 
-def urdf_for_mujoco(urdf: Path, source=None, mesh_folder: Path | None = None) -> str:
+def urdf_for_mujoco(urdf: Path, mesh_folder: Path, source=None) -> str:
     """The URDF text with visuals removed, mesh paths absolute, and MuJoCo compiler options. A
     collision mesh MuJoCo cannot decode (e.g. DAE) is written as an OBJ in ``mesh_folder``
-    (:mod:`cxopt.sim.meshfiles`), which must then outlive every compile of the model."""
+    (:mod:`cxopt.sim.meshfiles`; once per file), which must then outlive every compile of the model."""
     try:
         robot = ET.parse(urdf).getroot()
     except (ET.ParseError, OSError) as exc:
         raise HandError(urdf, "", f"not a readable URDF ({exc})") from None
+    converted: dict[Path, Path] = {}
     for link in robot.findall("link"):
         for v in link.findall("visual"):
             link.remove(v)
@@ -83,10 +84,9 @@ def urdf_for_mujoco(urdf: Path, source=None, mesh_folder: Path | None = None) ->
             else:
                 path = (urdf.parent / name.removeprefix("file://")).resolve()
             if not mujoco_decodes(path) and path.is_file():
-                if mesh_folder is None:
-                    raise HandError(urdf, f"link {link.get('name')}", f"mesh file {name!r}: MuJoCo cannot "
-                                    "read its format and no folder was given for an OBJ copy")
-                path = mesh_as_obj(path, mesh_folder, urdf, link.get("name"))
+                if path not in converted:
+                    converted[path] = mesh_as_obj(path, mesh_folder, urdf, link.get("name"))
+                path = converted[path]
             mesh.set("filename", str(path))
     for old in robot.findall("mujoco"):
         robot.remove(old)
@@ -148,12 +148,12 @@ def _build(mujoco, grasp: Grasp, urdf: Path, params: HoldParams, source, mesh_fo
     """:func:`build_model`, with ``mesh_folder`` for OBJ copies of meshes MuJoCo cannot decode
     (it holds them while the model compiles; the compiled model keeps their data)."""
     try:
-        spec = mujoco.MjSpec.from_string(urdf_for_mujoco(urdf, source, mesh_folder))
+        spec = mujoco.MjSpec.from_string(urdf_for_mujoco(urdf, mesh_folder, source))
     except ValueError as exc:
         raise HandError(urdf, "", f"MuJoCo cannot load it ({exc})") from None
 
     root = spec.worldbody.first_body()
-    if params.approach == "pregrasp" and np.any(pregrasp_wrist(grasp) != 0.0):
+    if params.approach == "pregrasp" and pregrasp_wrist(grasp).any():
         root.mocap = True            # the wrist moves it during the approach; fixed after
     opt = spec.option
     opt.timestep = params.timestep

@@ -126,9 +126,9 @@ def pregrasp_record(cfg, contacts, checker: PregraspChecker | None = None) -> di
     shape=(3,): the hand root's move at the pregrasp, in its frame at the grasp (zeros: the
     fingers alone); ``retreat`` [m]: the retreat that passed (0 when none); ``clearance`` [m]:
     the smallest exact distance of the retreating contact links (with a wrist move, of every
-    contact link) to the payloads there (None when no pose passed); ``staying``: the contact links the pregrasp leaves in contact (with
-    the fingers alone, those whose contact point no free joint moves along its normal: the
-    palm, a point on a joint axis); ``path_checked``: the fractions of the path from the
+    contact link) to the payloads there (None when no pose passed); ``staying``: the contact
+    links the pregrasp leaves in contact (with the fingers alone, those whose contact point no
+    free joint moves along its normal: the palm, a point on a joint axis); ``path_checked``: the fractions of the path from the
     pregrasp to the grasp checked (the pregrasp is 0, the grasp 1); ``reason``: why no pose
     passed ("" when one did; the fingers' reason, then the wrist's when it was tried).
     ``{}`` without contacts.
@@ -179,7 +179,8 @@ def pregrasp_record(cfg, contacts, checker: PregraspChecker | None = None) -> di
         return found
     short = []
     if retreating:
-        q1, t, r, clearance, reason, short = _tries(checker, cfg, retreating, free, np.zeros(3), at_grasp)
+        q1, t, r, clearance, reason, short = _tries(checker, cfg, retreating, free, np.zeros(3), at_grasp,
+                                                    want_short=True)
         if not reason:
             return found_pose(q1, t, r, clearance, sorted(staying))
         reasons["fingers"] = reason
@@ -201,13 +202,13 @@ def _unit(v: np.ndarray) -> np.ndarray | None:
 
 
 def _tries(checker: PregraspChecker, cfg, links: set[str], free: np.ndarray, direction: np.ndarray,
-           at_grasp: dict):
+           at_grasp: dict, want_short: bool = False):
     """(joints [rad], wrist [m], retreat [m], clearance [m], "", short) of the first retreat of
     :data:`RETREAT`, halved :data:`TRIES` − 1 times, at which ``links`` open and the pose passes
     (:func:`_checked`), the wrist moved by retreat × ``direction`` (a unit vector, or zeros);
-    (None, None, 0, None, why the last failed, short) when none does. ``short``: per failed
-    retreat, the ``links`` its opening left nearer than retreat/2 to the payloads (empty sets
-    left out): the wrist may take those back."""
+    (None, None, 0, None, why the last failed, short) when none does. ``short`` (with
+    ``want_short``, else empty): per failed retreat, the ``links`` its opening left nearer than
+    retreat/2 to the payloads (empty sets left out): the wrist may take those back."""
     reason, short = "", []
     inst = cfg.instance
     for k in range(TRIES):
@@ -220,10 +221,10 @@ def _tries(checker: PregraspChecker, cfg, links: set[str], free: np.ndarray, dir
                 break
         if not reason:
             return q1, wrist, r, clearance, "", short
-        near = {d.link for d in checker.finder.distances(WristConfiguration(inst, q1, cfg.poses, wrist))
-                if d.link in links and d.distance < r / 2}
-        if near:
-            short.append(near)
+        if want_short:
+            opened = WristConfiguration(inst, q1, cfg.poses, wrist)
+            near = {d.link for d in checker.finder.distances(opened) if d.link in links and d.distance < r / 2}
+            short += [near] if near else []
         reason = f"at a {r * 1e3:g} mm retreat: {reason}"
     return None, None, 0.0, None, reason, short
 
