@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import textwrap
 
-from ..grasp import write_grasps
+from ..grasp import pregrasp_wrist, write_grasps
 from ..instance import load_instance
 from ..pipeline import run as run_pipeline
 from ..pipeline.run import check_starts_seed
@@ -85,7 +85,7 @@ def run(args) -> int:
         pen = g.verification.get("max_penetration", 0.0)
         retreat = "-"
         if g.pregrasp.get("joints") is not None:
-            retreat = f"{g.pregrasp['retreat'] * 1e3:g}" + (" (wrist)" if any(g.pregrasp.get("wrist", ())) else "")
+            retreat = f"{g.pregrasp['retreat'] * 1e3:g}" + (" (wrist)" if pregrasp_wrist(g).any() else "")
         rows.append([k, f"{g.quality['value']:.4f}", _contact_links(g, inst), f"{pen * 1e3:.3f}", retreat,
                      f"{g.solver['time'] * 1e3:.1f}"])
     print(f"\n{len(report.grasps)} verified grasps ({g.quality['measure']}), best first:")

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ..grasp import Grasp
+from ..grasp import Grasp, pregrasp_wrist
 from ._mpl import import_pyplot
 from .draw3d import draw_scene
 from .scene import grasp_scene, view_direction
@@ -33,7 +33,7 @@ def _title(index: int, grasp: Grasp, pose: str = "") -> str:
     bits = [f"#{index} {grasp.instance}", "verified" if grasp.verified else "not verified"]
     if isinstance(q, (int, float)):
         bits.append(f"Q={q:.3g}")
-    if pose == "pregrasp" and np.any(wrist := np.asarray(grasp.pregrasp.get("wrist", [0.0] * 3), float)):
+    if pose == "pregrasp" and (wrist := pregrasp_wrist(grasp)).any():
         pose = f"pregrasp pose, wrist moved {np.linalg.norm(wrist) * 1e3:.3g} mm"
     elif pose:
         pose = f"{pose} pose"
