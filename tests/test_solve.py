@@ -426,3 +426,19 @@ def test_pipeline_takes_an_instance_path():
 
     inst = load_instance("paper_utah_mit_sphere")
     assert Pipeline(inst.path, "optimal", starts=1).instance.name == inst.name
+
+
+def test_solver_bench_writes_a_page_only_when_asked(tmp_path, monkeypatch, capsys):
+    """``python -m cxopt.pipeline.bench`` prints its table; only ``--out`` writes it (and the
+    command it records says so), so a run of a few instances never overwrites a committed page."""
+    import cxopt.pipeline.bench as bench
+
+    row = {"instance": "paper_utah_mit_sphere", "cx_dim": 4, "starts": 1, "median_ms": 1.0, "p90_ms": 1.0,
+           "median_iter": 3, "verified": 1, "distinct": 1, "build_s": 0.1, "warm_start_s": 0.1, "pipeline_s": 1.0,
+           "grasps_per_s": 1.0, "best_q": 0.2, "measure": "q1", "statuses": ["Solve_Succeeded"]}
+    monkeypatch.setattr(bench, "bench", lambda names, starts, seed: [dict(row, instance=n) for n in names])
+    monkeypatch.chdir(tmp_path)
+    assert bench.main(["--starts", "1", "paper_utah_mit_sphere"]) == 0
+    assert "| paper_utah_mit_sphere | 4 | 1 |" in capsys.readouterr().out and not list(tmp_path.rglob("*"))
+    assert bench.main(["--starts", "1", "--out", "page.md", "paper_utah_mit_sphere"]) == 0
+    assert "--out page.md paper_utah_mit_sphere`" in (tmp_path / "page.md").read_text()

@@ -1,7 +1,10 @@
 """Solver benchmark: per instance, median / p90 local solve time, iterations, fraction of starts
 verified, verified grasps per second of the whole pipeline, best Q.
 
-    python -m cxopt.pipeline.bench [--starts K] [--seed S] [--out results/solver_bench.md] [INSTANCE ...]
+    python -m cxopt.pipeline.bench [--starts K] [--seed S] [--out FILE] [INSTANCE ...]
+
+The table is printed; ``--out`` also writes it (the committed pages under ``results/`` carry notes
+beside their tables, so a run never overwrites one unless asked to).
 """
 
 from __future__ import annotations
@@ -70,13 +73,16 @@ def main(argv=None) -> int:
     p.add_argument("instances", nargs="*", default=DEFAULT)
     p.add_argument("--starts", type=int, default=8)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", default="results/solver_bench.md")
+    p.add_argument("--out", help="also write the table to FILE (e.g. results/solver_bench.md)")
     a = p.parse_args(argv)
     rows = bench(a.instances, a.starts, a.seed)
-    cmd = "python -m cxopt.pipeline.bench --starts {} --seed {}{}".format(
-        a.starts, a.seed, "" if a.instances == DEFAULT else " " + " ".join(a.instances))
-    Path(a.out).write_text(to_markdown(rows, cmd))
-    print(Path(a.out).read_text())
+    cmd = "python -m cxopt.pipeline.bench --starts {} --seed {}{}{}".format(
+        a.starts, a.seed, f" --out {a.out}" if a.out else "",
+        "" if a.instances == DEFAULT else " " + " ".join(a.instances))
+    text = to_markdown(rows, cmd)
+    if a.out:
+        Path(a.out).write_text(text)
+    print(text)
     return 0
 
 

@@ -1,14 +1,14 @@
 """Solver benchmark on YCB object meshes: the Allegro hand against each object, pose free.
 
     python -m cxopt.pipeline.ycb [--dir ../shared/objects/ycb] [--starts K] [--seed S]
-        [--out results/solver_bench_ycb.md] [--grasps DIR] [OBJECT ...]
+        [--out FILE] [--grasps DIR] [OBJECT ...]
 
 Each ``<dir>/<object>.obj`` (watertight, metres, the scan's own frame) is centred on its
 bounding box's centre (written to ``<cache root>/ycb/``) and becomes an instance like
 ``allegro_mesh``: 16 joints free, the object's position and rotation free in the same box, the
 same friction, mass 0.1 kg and the 6-D Q1. The rows are :func:`cxopt.pipeline.bench.bench`'s;
 ``--grasps DIR`` also writes each object's verified grasps to ``DIR/allegro_ycb_<object>.jsonl``
-(for ``cxopt validate``).
+(for ``cxopt validate``). The table is printed; ``--out`` also writes it.
 The meshes are not part of the repository: the command reads them where they are.
 """
 
@@ -81,7 +81,7 @@ def main(argv=None) -> int:
     p.add_argument("--dir", default="../shared/objects/ycb")
     p.add_argument("--starts", type=int, default=4)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", default="results/solver_bench_ycb.md")
+    p.add_argument("--out", help="also write the table to FILE (e.g. results/solver_bench_ycb.md)")
     p.add_argument("--grasps", help="also write each object's verified grasps to DIR/allegro_ycb_<object>.jsonl")
     a = p.parse_args(argv)
     d = Path(a.dir)
@@ -99,10 +99,12 @@ def main(argv=None) -> int:
         return 2
     for r, f in zip(rows, files):
         r["instance"] = f.stem
-    cmd = "python -m cxopt.pipeline.ycb --dir {} --starts {} --seed {}{}{}".format(
-        a.dir, a.starts, a.seed, f" --grasps {a.grasps}" if a.grasps else "", "".join(" " + o for o in a.objects))
+    cmd = "python -m cxopt.pipeline.ycb --dir {} --starts {} --seed {}{}{}{}".format(
+        a.dir, a.starts, a.seed, f" --grasps {a.grasps}" if a.grasps else "", f" --out {a.out}" if a.out else "",
+        "".join(" " + o for o in a.objects))
     text = to_markdown(rows, cmd).replace("# Solver benchmark", "# Solver benchmark on YCB meshes (Allegro)", 1)
-    Path(a.out).write_text(text)
+    if a.out:
+        Path(a.out).write_text(text)
     print(text)
     return 0
 
