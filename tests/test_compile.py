@@ -78,3 +78,22 @@ def test_a_compilation_is_announced_once(monkeypatch, tmp_path):
     assert build_nlp(inst, "optimal", jit=True, cache=False).compiled.jit
     assert build_nlp(inst, "optimal", jit=True, cache=False).compiled.jit      # from the disk cache
     assert len(lines) == 1 and "compiling" in lines[0] and str(tmp_path) in lines[0]
+
+
+@needs_cc
+def test_compiled_programme_takes_the_interpreted_iterates(monkeypatch, tmp_path):
+    """f, g and the derivatives compiled: the same Ipopt iterates as interpreted, and CasADi's
+    finite-difference ``nlp_grad`` (which only lets it build the MX programme) is never called."""
+    from cxopt.instance import load_instance
+    from cxopt.nlp.build import build_nlp
+    from cxopt.cxspace import CXSpace
+    from cxopt.pipeline.warmstart import WarmStarter
+
+    monkeypatch.setattr(comp, "cache_dir", lambda: tmp_path)
+    inst = load_instance("paper_utah_mit_sphere")
+    fast, slow = (build_nlp(inst, "optimal", jit=j, cache=False) for j in (True, False))
+    assert fast.compiled.jit and set(fast.compiled.nlp) == {"x", "p", "f", "g"}
+    for w in WarmStarter(inst).starts(2, 0):
+        a, b = (n.solve(CXSpace(inst).point(w.x), contacts=w.contacts) for n in (fast, slow))
+        assert a.iterations == b.iterations and a.status == b.status
+        assert np.allclose(a.z, b.z, atol=1e-9) and a.stats["n_call_nlp_grad"] == 0

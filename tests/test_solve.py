@@ -433,12 +433,20 @@ def test_solver_bench_writes_a_page_only_when_asked(tmp_path, monkeypatch, capsy
     command it records says so), so a run of a few instances never overwrites a committed page."""
     import cxopt.pipeline.bench as bench
 
-    row = {"instance": "paper_utah_mit_sphere", "cx_dim": 4, "starts": 1, "median_ms": 1.0, "p90_ms": 1.0,
+    row = {"instance": "paper_utah_mit_sphere", "formulation": "optimal", "cx_dim": 4, "starts": 1, "median_ms": 1.0, "p90_ms": 1.0,
            "median_iter": 3, "verified": 1, "distinct": 1, "build_s": 0.1, "warm_start_s": 0.1, "pipeline_s": 1.0,
            "grasps_per_s": 1.0, "best_q": 0.2, "measure": "q1", "statuses": ["Solve_Succeeded"]}
-    monkeypatch.setattr(bench, "bench", lambda names, starts, seed: [dict(row, instance=n) for n in names])
+    monkeypatch.setattr(bench, "bench", lambda names, starts, seed, formulations: [
+        dict(row, instance=n, formulation=f) for n in names for f in formulations])
     monkeypatch.chdir(tmp_path)
     assert bench.main(["--starts", "1", "paper_utah_mit_sphere"]) == 0
-    assert "| paper_utah_mit_sphere | 4 | 1 |" in capsys.readouterr().out and not list(tmp_path.rglob("*"))
-    assert bench.main(["--starts", "1", "--out", "page.md", "paper_utah_mit_sphere"]) == 0
-    assert "--out page.md paper_utah_mit_sphere`" in (tmp_path / "page.md").read_text()
+    assert "| paper_utah_mit_sphere | optimal | 4 | 1 |" in capsys.readouterr().out and not list(tmp_path.rglob("*"))
+    args = ["--starts", "1", "--formulation", "optimal", "--formulation", "adequate", "--out", "page.md"]
+    assert bench.main([*args, "paper_utah_mit_sphere"]) == 0
+    page = (tmp_path / "page.md").read_text()
+    assert "--formulation optimal --formulation adequate --out page.md paper_utah_mit_sphere`" in page
+    assert "| paper_utah_mit_sphere | adequate |" in page
+    assert bench.main(["--formulation", "nope", "paper_utah_mit_sphere"]) == 2       # one line, no solve
+    assert bench.main(["no_such_instance"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 2 and "nope" in err and "no_such_instance" in err

@@ -1,7 +1,8 @@
 """Turning a :class:`~cxopt.nlp.build.Problem` into an Ipopt solver, optionally compiled to C.
 
-With ``jit`` the derivative oracles Ipopt calls every iteration (objective gradient, constraint
-Jacobian, Lagrangian Hessian — exact derivatives by CasADi's AD) are generated as C, cut into
+With ``jit`` the functions Ipopt calls every iteration (objective and constraints, and their
+exact derivatives by CasADi's AD: objective gradient, constraint Jacobian, Lagrangian Hessian)
+are generated as C, cut into
 files of straight-line parts (:mod:`cxopt.nlp.csplit`), compiled with the system C compiler
 (``$CC``, default gcc), the files in parallel, and loaded; the shared library is kept in a disk
 cache keyed by the source's hash (``<cache root>/nlp``, :func:`cxopt.paths.cache_root`), so a
@@ -96,12 +97,17 @@ def make_solver(problem, jit: bool) -> CompiledNLP:
     err = ""
     oracles = None
     curvature = lay.curvature_mask()
+    fg = None
     if jit:
         try:
-            oracles = _compiled_oracles(nlp, curvature)
+            compiled = _compiled_functions(nlp, curvature)
+            oracles = {opt: compiled[name] for opt, name in zip(("grad_f", "jac_g", "hess_lag"), ORACLES)}
+            fg = compiled["nlp_f"], compiled["nlp_g"]
         except Exception as exc:  # noqa: BLE001 - any compiler/loader failure means: interpret
             err = f"{type(exc).__name__}: {exc}"
     used_jit = oracles is not None
+    if fg is not None and not taps:
+        nlp = _external_programme(nlp, *fg)
     if oracles is None:
         oracles = {}
         if taps or not curvature.all():
@@ -110,7 +116,7 @@ def make_solver(problem, jit: bool) -> CompiledNLP:
             if not taps:   # CasADi differentiates f itself, as without a mask
                 del oracles["grad_f"]
     if taps:
-        nlp, oracles = _with_taps(nlp, oracles, problem.p, taps)
+        nlp, oracles = _with_taps(nlp, oracles, problem.p, taps, fg)
     try:
         solver = ca.nlpsol("cxopt_nlp", "ipopt", nlp, {**_solver_options(opts), **oracles})
     except RuntimeError:
@@ -128,16 +134,26 @@ def make_solver(problem, jit: bool) -> CompiledNLP:
     return CompiledNLP(problem, solver, opts, used_jit, err, compile_time, geometry, nlp, oracles)
 
 
-def _with_taps(nlp: dict, oracles: dict, p, taps) -> tuple[dict, dict]:
+def _external_programme(nlp: dict, f_ext: ca.Function, g_ext: ca.Function) -> dict:
+    """The programme with f and g the compiled ones: MX calls of the externals. Their
+    finite-difference derivatives (``enable_fd``) only let CasADi form its ``nlp_grad``, which
+    the solve never calls (``calc_lam_p`` off; Ipopt's bound multipliers give lam_x); Ipopt's
+    derivatives are the compiled oracles."""
+    X, P = ca.MX.sym("x", nlp["x"].sparsity()), ca.MX.sym("p", nlp["p"].sparsity())
+    return {"x": X, "p": P, "f": f_ext(X, P), "g": g_ext(X, P)}
+
+
+def _with_taps(nlp: dict, oracles: dict, p, taps, fg=None) -> tuple[dict, dict]:
     """The programme and its oracles as MX functions of (x, p) alone: the tap data, computed
     from the iterate (:class:`~cxopt.nlp.taps.TapData`), appended to p before each SX or
-    compiled function is called."""
+    compiled function is called (``fg``: the compiled f and g, if any)."""
     z = nlp["x"]
     X, P = ca.MX.sym("x", z.sparsity()), ca.MX.sym("p", p.sparsity())
     pe = ca.vertcat(P, taps.values([z, p], [X, P]))
     lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nlp["g"].numel(), 1)
-    f = ca.Function("nlp_f_taps", [z, nlp["p"]], [nlp["f"]])(X, pe)
-    g = ca.Function("nlp_g_taps", [z, nlp["p"]], [nlp["g"]])(X, pe)
+    f_fn, g_fn = fg or (ca.Function("nlp_f_taps", [z, nlp["p"]], [nlp["f"]]),
+                        ca.Function("nlp_g_taps", [z, nlp["p"]], [nlp["g"]]))
+    f, g = f_fn(X, pe), g_fn(X, pe)
     closed = {
         "grad_f": ca.Function("nlp_grad_f", [X, P], oracles["grad_f"](X, pe), ["x", "p"], ["f", "grad_f_x"]),
         "jac_g": ca.Function("nlp_jac_g", [X, P], oracles["jac_g"](X, pe), ["x", "p"], ["g", "jac_g_x"]),
@@ -186,14 +202,16 @@ def _jacobian(g, x, curvature):
     return ca.vertcat(*parts)
 
 
-ORACLES = ("nlp_grad_f", "nlp_jac_g", "nlp_hess_l")   # the compiled ones, by CasADi's names
+ORACLES = ("nlp_grad_f", "nlp_jac_g", "nlp_hess_l")   # the compiled derivatives, by CasADi's names
+COMPILED = ("nlp_f", "nlp_g", *ORACLES)
 
 
-def _compiled_oracles(nlp: dict, curvature) -> dict[str, ca.Function]:
-    """The derivative oracles as compiled C (disk cache), by nlpsol's option names."""
+def _compiled_functions(nlp: dict, curvature) -> dict[str, ca.Function]:
+    """f, g and the derivative oracles as compiled C (disk cache), by CasADi's names
+    (:data:`COMPILED`)."""
     lib = cache_dir() / f"nlp_{_cache_key(nlp, curvature)}.so"
     if not lib.is_file():
-        funcs = _oracles(nlp, curvature)[2:]
+        funcs = _oracles(nlp, curvature)
         size = sum(fn.n_instructions() for fn in funcs)
         if size > JIT_MAX_INSTRUCTIONS:
             raise RuntimeError(f"{size} instructions > CXOPT_JIT_MAX_INSTRUCTIONS = {JIT_MAX_INSTRUCTIONS} "
@@ -207,9 +225,8 @@ def _compiled_oracles(nlp: dict, curvature) -> dict[str, ca.Function]:
             COMPILE_NOTICE(f"cxopt: compiling the NLP's derivatives to C, once ({size // 1000} k CasADi "
                            f"instructions; kept in {lib.parent})")
         _compile(sources, lib)
-    # f and g stay SX (cheap, and CasADi differentiates them for its own bookkeeping); the
-    # derivatives Ipopt calls every iteration are the compiled ones
-    return {opt: ca.external(name, str(lib)) for opt, name in zip(("grad_f", "jac_g", "hess_lag"), ORACLES)}
+    fd = {"enable_fd": True}    # f and g: see _external_programme
+    return {name: ca.external(name, str(lib), fd if name in ("nlp_f", "nlp_g") else {}) for name in COMPILED}
 
 
 def _cache_key(nlp: dict, curvature) -> str:

@@ -1,7 +1,7 @@
 """Solver benchmark: per instance, median / p90 local solve time, iterations, fraction of starts
 verified, verified grasps per second of the whole pipeline, best Q.
 
-    python -m cxopt.pipeline.bench [--starts K] [--seed S] [--out FILE] [INSTANCE ...]
+    python -m cxopt.pipeline.bench [--starts K] [--seed S] [--formulation F ...] [--out FILE] [INSTANCE ...]
 
 The table is printed; ``--out`` also writes it (the committed pages under ``results/`` carry notes
 beside their tables, so a run never overwrites one unless asked to).
@@ -16,8 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import InputError
 from ..grasp import write_grasps
 from ..instance import load_instance
+from ..nlp.formulation import load_formulation
 from .run import run
 from ..cli.parser import OneLineParser
 
@@ -25,38 +27,43 @@ DEFAULT = ["paper_utah_mit_sphere", "utah_mit_sphere", "utah_mit_box", "allegro_
            "allegro_cylinder", "allegro_mesh", "allegro_sphere_table", "allegro_two_spheres"]
 
 
-def bench(names: list[str], starts: int, seed: int, grasps_dir: Path | None = None) -> list[dict]:
-    """One row per instance (see :func:`to_markdown`); with ``grasps_dir``, each instance's
-    verified grasps are also written there as ``<instance name>.jsonl`` (the grasp file format)."""
-    rows = []
-    for name in names:
-        inst = load_instance(name)
-        rep = run(inst, "optimal", starts, seed)
-        if grasps_dir is not None and rep.grasps:
-            grasps_dir.mkdir(parents=True, exist_ok=True)
-            write_grasps(grasps_dir / f"{inst.name}.jsonl", rep.grasps)
-        t = np.array([a.time for a in rep.attempts]) if rep.attempts else np.array([np.nan])
-        it = np.array([a.iterations for a in rep.attempts]) if rep.attempts else np.array([0])
-        pipeline = rep.timings["total"] - rep.timings.get("build", 0.0)
-        rows.append({"instance": name, "cx_dim": inst.cx_dim, "starts": len(rep.attempts),
-                     "median_ms": 1e3 * float(np.median(t)), "p90_ms": 1e3 * float(np.percentile(t, 90)),
-                     "median_iter": float(np.median(it)), "verified": sum(a.verified for a in rep.attempts),
-                     "distinct": len(rep.grasps), "build_s": rep.timings.get("build", 0.0),
-                     "warm_start_s": rep.timings.get("warm_start", 0.0), "pipeline_s": pipeline,
-                     "grasps_per_s": len(rep.grasps) / pipeline if pipeline > 0 else 0.0,
-                     "best_q": max((g.quality["value"] for g in rep.grasps), default=0.0),
-                     "measure": inst.quality_measure,
-                     "statuses": sorted({a.status for a in rep.attempts})})
-        print(f"{name}: done", file=sys.stderr)
-    return rows
+def bench(names: list[str], starts: int, seed: int, grasps_dir: Path | None = None,
+          formulations: tuple[str, ...] = ("optimal",)) -> list[dict]:
+    """One row per instance and formulation, the formulations of an instance side by side (see
+    :func:`to_markdown`); with ``grasps_dir``, each instance's verified grasps (of the first
+    formulation) are also written there as ``<instance name>.jsonl`` (the grasp file format)."""
+    return [_row(name, form, starts, seed, grasps_dir if k == 0 else None)
+            for name in names for k, form in enumerate(formulations)]
+
+
+def _row(name: str, formulation: str, starts: int, seed: int, grasps_dir: Path | None) -> dict:
+    inst = load_instance(name)
+    rep = run(inst, formulation, starts, seed)
+    if grasps_dir is not None and rep.grasps:
+        grasps_dir.mkdir(parents=True, exist_ok=True)
+        write_grasps(grasps_dir / f"{inst.name}.jsonl", rep.grasps)
+    t = np.array([a.time for a in rep.attempts]) if rep.attempts else np.array([np.nan])
+    it = np.array([a.iterations for a in rep.attempts]) if rep.attempts else np.array([0])
+    pipeline = rep.timings["total"] - rep.timings.get("build", 0.0)
+    row = {"instance": name, "formulation": formulation, "cx_dim": inst.cx_dim, "starts": len(rep.attempts),
+           "median_ms": 1e3 * float(np.median(t)), "p90_ms": 1e3 * float(np.percentile(t, 90)),
+           "median_iter": float(np.median(it)), "verified": sum(a.verified for a in rep.attempts),
+           "distinct": len(rep.grasps), "build_s": rep.timings.get("build", 0.0),
+           "warm_start_s": rep.timings.get("warm_start", 0.0), "pipeline_s": pipeline,
+           "grasps_per_s": len(rep.grasps) / pipeline if pipeline > 0 else 0.0,
+           "best_q": max((g.quality["value"] for g in rep.grasps), default=0.0),
+           "measure": inst.quality_measure,
+           "statuses": sorted({a.status for a in rep.attempts})}
+    print(f"{name} ({formulation}): done", file=sys.stderr)
+    return row
 
 
 def to_markdown(rows: list[dict], command: str) -> str:
-    head = ("| instance | CX dim | starts | median solve [ms] | p90 [ms] | median iter | verified | distinct "
+    head = ("| instance | formulation | CX dim | starts | median solve [ms] | p90 [ms] | median iter | verified | distinct "
             "| build [s] | warm start [s] | verified grasps/s | best Q | Ipopt statuses |\n"
-            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n")
+            "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n")
     body = "".join(
-        f"| {r['instance']} | {r['cx_dim']} | {r['starts']} | {r['median_ms']:.1f} | {r['p90_ms']:.1f} | "
+        f"| {r['instance']} | {r['formulation']} | {r['cx_dim']} | {r['starts']} | {r['median_ms']:.1f} | {r['p90_ms']:.1f} | "
         f"{r['median_iter']:.0f} | {r['verified']}/{r['starts']} | {r['distinct']} | {r['build_s']:.1f} | "
         f"{r['warm_start_s']:.2f} | {r['grasps_per_s']:.2f} | {r['best_q']:.4f} ({r['measure']}) | "
         f"{', '.join(r['statuses'])} |\n" for r in rows)
@@ -73,11 +80,23 @@ def main(argv=None) -> int:
     p.add_argument("instances", nargs="*", default=DEFAULT)
     p.add_argument("--starts", type=int, default=8)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--formulation", action="append", metavar="F",
+                   help="a formulation (name or .toml; repeat for several, side by side); default: optimal")
     p.add_argument("--out", help="also write the table to FILE (e.g. results/solver_bench.md)")
     a = p.parse_args(argv)
-    rows = bench(a.instances, a.starts, a.seed)
-    cmd = "python -m cxopt.pipeline.bench --starts {} --seed {}{}{}".format(
-        a.starts, a.seed, f" --out {a.out}" if a.out else "",
+    forms = tuple(a.formulation or ("optimal",))
+    try:
+        for name in a.instances:           # every input checked before the first solve
+            load_instance(name)
+        for form in forms:
+            load_formulation(form)
+        rows = bench(a.instances, a.starts, a.seed, formulations=forms)
+    except InputError as e:
+        print(f"cxopt: {e}", file=sys.stderr)
+        return 2
+    cmd = "python -m cxopt.pipeline.bench --starts {} --seed {}{}{}{}".format(
+        a.starts, a.seed, "".join(f" --formulation {f}" for f in a.formulation or ()),
+        f" --out {a.out}" if a.out else "",
         "" if a.instances == DEFAULT else " " + " ".join(a.instances))
     text = to_markdown(rows, cmd)
     if a.out:
