@@ -8,13 +8,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .values import printable
+
 
 class CxoptError(Exception):
     """Base class of every cxopt error."""
 
 
 class InputError(CxoptError):
-    """Bad user input: a file, the key inside it and what is wrong with it.
+    """Bad user input: a file, the key inside it and what is wrong with it; the message is one
+    printable line (a NUL byte, a newline or a lone surrogate in a name or a path is escaped).
 
     Attributes:
         path: the offending file (or a name when there is no file).
@@ -29,7 +32,7 @@ class InputError(CxoptError):
         self.key = key
         self.problem = problem
         where = f"{self.path}: {key}" if key else self.path
-        super().__init__(f"{where}: {problem}")
+        super().__init__(printable(f"{where}: {problem}"))
 
 
 class InstanceError(InputError):

@@ -21,7 +21,8 @@ from .grasp_fields import (  # noqa: F401  (re-exported: the format's constants 
     NORMAL_NORM_TOL, OBSTACLE_SHAPES, QUATERNION_NORM_TOL, SHAPES, SIZE_COUNTS, contact_fields, friction_edges,
     is_number, need, number, pregrasp_field, quality_field, solid, solid_fields, unique_names, urdf_sha_field,
     verification_field)
-from .textfile import read_text
+from .textfile import parse_json, read_text, usable_path
+from .values import shown
 
 SCHEMA = "cxopt.grasp/1"
 @dataclass
@@ -127,6 +128,7 @@ def _parse(d: Any, source: Path, where: str) -> Grasp:
         raise ResultFileError(source, f"{where}schema", f"must be {SCHEMA!r}, got {d.get('schema')!r}")
     base = source.parent
     urdf = need(d, "hand_urdf", str, source, where)
+    usable_path(base / urdf, ResultFileError, source, f"{where}hand_urdf")   # (base / an absolute path: itself)
     urdf = urdf if Path(urdf).is_absolute() else str((base / urdf).resolve())
     if not Path(urdf).is_file():   # a file from another machine: a shipped hand is found by name
         from .hand.library import shipped_urdf
@@ -135,7 +137,7 @@ def _parse(d: Any, source: Path, where: str) -> Grasp:
         urdf = str(local) if local is not None else urdf
     joints = need(d, "joints", dict, source, where)
     for k, v in joints.items():
-        if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
+        if not is_number(v):
             raise ResultFileError(source, f"{where}joints.{k}", "must be a finite number [rad]")
     objects = [solid(obj, source, f"{where}objects[{i}].", SHAPES)
                for i, obj in enumerate(need(d, "objects", list, source, where))]
@@ -175,7 +177,7 @@ def pose_joints(grasp: Grasp, pose: str, joints: list[str], source=None, where: 
         v = values.get(j)
         if not is_number(v):
             raise ResultFileError(source, f"{where}{key}.{j}", "missing (every movable URDF joint is needed)"
-                                  if j not in values else f"must be a finite number [rad], got {v!r}")
+                                  if j not in values else f"must be a finite number [rad], got {shown(v)}")
     return np.array([values[j] for j in joints], dtype=float)
 
 
@@ -200,16 +202,9 @@ def _read(path: Path) -> list[Grasp]:
         out = []
         for n, line in enumerate(text.splitlines(), 1):
             if line.strip():
-                try:
-                    obj = json.loads(line)
-                except json.JSONDecodeError as exc:
-                    raise ResultFileError(path, f"line {n}", f"not valid JSON ({exc.msg})") from None
-                out.append(_parse(obj, path, f"line {n}: "))
+                out.append(_parse(parse_json(line, path, ResultFileError, f"line {n}"), path, f"line {n}: "))
         return out
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ResultFileError(path, f"line {exc.lineno}", f"not valid JSON ({exc.msg})") from None
+    data = parse_json(text, path, ResultFileError)
     items = data if isinstance(data, list) else [data]
     return [_parse(obj, path, f"[{i}]." if isinstance(data, list) else "") for i, obj in enumerate(items)]
 

@@ -13,6 +13,8 @@ from typing import Any
 import numpy as np
 
 from .errors import ResultFileError
+from .textfile import usable_path
+from .values import is_finite, shown, solid_name_problem
 
 # a quaternion read is normalised if its norm is within this of 1 (values rounded to 3-4
 # decimals by hand or another tool), else rejected: a zero or garbled quaternion is no rotation
@@ -37,7 +39,7 @@ def need(d: dict, key: str, types, source: Path, where: str):
 
 def is_number(x) -> bool:
     """``x`` is a finite JSON number (not a boolean)."""
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+    return is_finite(x)
 
 
 def number(d: dict, key: str, source: Path, where: str, unit: str, minimum: float | None = None) -> float:
@@ -45,8 +47,8 @@ def number(d: dict, key: str, source: Path, where: str, unit: str, minimum: floa
     ResultFileError otherwise."""
     value = need(d, key, (int, float), source, where)
     unit = f" [{unit}]" if unit else ""
-    if not math.isfinite(value):
-        raise ResultFileError(source, f"{where}{key}", f"must be a finite number{unit}, got {value}")
+    if not is_finite(value):
+        raise ResultFileError(source, f"{where}{key}", f"must be a finite number{unit}, got {shown(value)}")
     if minimum is not None and value < minimum:
         raise ResultFileError(source, f"{where}{key}", f"must be >= {minimum:g}{unit}, got {value:g}")
     return float(value)
@@ -127,7 +129,7 @@ def quality_field(d: dict, source: Path, where: str) -> dict:
     not be computed: :func:`_jsonable` writes NaN as null)."""
     quality = need(d, "quality", dict, source, where)
     if quality.get("value") is not None and not is_number(quality["value"]):
-        raise ResultFileError(source, f"{where}quality.value", f"must be a finite number or null, got {quality['value']!r}")
+        raise ResultFileError(source, f"{where}quality.value", f"must be a finite number or null, got {shown(quality['value'])}")
     friction_edges(quality, source, where)
     return quality
 
@@ -140,7 +142,7 @@ def friction_edges(quality: dict, source=None, where: str = "") -> int:
     edges = quality.get("friction_edges", 8)
     if isinstance(edges, bool) or not isinstance(edges, int) or not 3 <= edges <= MAX_FRICTION_EDGES:
         raise ResultFileError(source, f"{where}quality.friction_edges",
-                              f"must be a whole number from 3 to {MAX_FRICTION_EDGES}, got {edges!r}")
+                              f"must be a whole number from 3 to {MAX_FRICTION_EDGES}, got {shown(edges)}")
     return edges
 
 
@@ -149,10 +151,10 @@ def verification_field(d: dict, source: Path, where: str) -> dict:
     false), its ``max_penetration``, when given, a finite number [m] or null (no verification)."""
     ver = need(d, "verification", dict, source, where)
     if "passed" in ver and not isinstance(ver["passed"], bool):
-        raise ResultFileError(source, f"{where}verification.passed", f"must be true or false, got {ver['passed']!r}")
+        raise ResultFileError(source, f"{where}verification.passed", f"must be true or false, got {shown(ver['passed'])}")
     if ver.get("max_penetration") is not None and not is_number(ver["max_penetration"]):
         raise ResultFileError(source, f"{where}verification.max_penetration",
-                              f"must be a finite number [m] or null, got {ver['max_penetration']!r}")
+                              f"must be a finite number [m] or null, got {shown(ver['max_penetration'])}")
     return ver
 
 
@@ -188,9 +190,9 @@ def solid_fields(obj: dict, source=None, w: str = "", with_mass: bool = True) ->
     if shape in SIZE_COUNTS:
         n = SIZE_COUNTS[shape]
         if len(size) != n or not all(is_number(v) and v > 0 for v in size):
-            raise ResultFileError(source, f"{w}size", f"a {shape} needs {n} positive number{'s' if n > 1 else ''} [m], got {size!r}")
+            raise ResultFileError(source, f"{w}size", f"a {shape} needs {n} positive number{'s' if n > 1 else ''} [m], got {shown(size)}")
     elif not all(is_number(v) and v >= 0 for v in size):
-        raise ResultFileError(source, f"{w}size", f"must be finite numbers >= 0 [m], got {size!r}")
+        raise ResultFileError(source, f"{w}size", f"must be finite numbers >= 0 [m], got {shown(size)}")
     out = {"size": [float(v) for v in size], "vertices": None, "scale": None}
     if shape == "polytope":
         out["vertices"] = vertices(obj, source, w)
@@ -200,7 +202,7 @@ def solid_fields(obj: dict, source=None, w: str = "", with_mass: bool = True) ->
     if with_mass:
         value = obj.get("mass")
         if not is_number(value) or value <= 0:
-            raise ResultFileError(source, f"{w}mass", f"must be a positive number [kg], got {value!r}")
+            raise ResultFileError(source, f"{w}mass", f"must be a positive number [kg], got {shown(value)}")
     return out
 
 
@@ -221,19 +223,22 @@ def mesh_scale(obj: dict, source, w: str) -> np.ndarray:
     s = obj.get("scale", 1.0)
     s = [s] * 3 if is_number(s) else s
     if not isinstance(s, list) or len(s) != 3 or not all(is_number(v) and v > 0 for v in s):
-        raise ResultFileError(source, f"{w}scale", f"must be a positive number or 3 positive numbers, got {obj.get('scale')!r}")
+        raise ResultFileError(source, f"{w}scale", f"must be a positive number or 3 positive numbers, got {shown(obj.get('scale'))}")
     return np.array(s, dtype=float)
 
 
 def solid(obj: Any, source: Path, w: str, shapes: tuple[str, ...]) -> dict:
-    """One payload (``shapes`` = SHAPES, with a mass) or obstacle of a grasp file, validated; a
-    mesh path made absolute (relative paths are relative to ``source``'s folder)."""
+    """One payload (``shapes`` = SHAPES, with a mass) or obstacle of a grasp file, validated
+    (its name as an instance's: :func:`cxopt.values.solid_name_problem`); a mesh path made
+    absolute (relative paths are relative to ``source``'s folder)."""
     if not isinstance(obj, dict):
         raise ResultFileError(source, w.rstrip("."), "must be an object")
     shape = need(obj, "shape", str, source, w)
     if shape not in shapes:
         raise ResultFileError(source, f"{w}shape", f"unknown shape {shape!r}")
-    need(obj, "name", str, source, w)
+    problem = solid_name_problem(need(obj, "name", str, source, w), payload=shapes is SHAPES)
+    if problem:
+        raise ResultFileError(source, f"{w}name", problem)
     if shape == "plane":          # a plane is its normal and offset; its size ([]) may be left out
         if not any(vector(obj, "normal", 3, source, w)):
             raise ResultFileError(source, f"{w}normal", "must not be zero")
@@ -249,5 +254,6 @@ def solid(obj: Any, source: Path, w: str, shapes: tuple[str, ...]) -> dict:
         obj.setdefault("size", [])
     if shape == "mesh":
         m = need(obj, "mesh", str, source, w)
+        usable_path(source.parent / m, ResultFileError, source, f"{w}mesh")     # (an absolute m: itself)
         obj["mesh"] = m if Path(m).is_absolute() else str((source.parent / m).resolve())
     return obj

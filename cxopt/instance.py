@@ -20,7 +20,9 @@ from .geometry.shape import Shape
 from .hand.library import load_hand
 from .hand.model import HandModel
 from .paths import instances_dir
+from .textfile import usable_path
 from .tomlread import Table, load_toml
+from .values import name_problem, solid_name_problem
 
 POSE_COMPONENTS = ("x", "y", "z", "rotation")
 QUALITY_MEASURES = ("q1", "q1_forces")
@@ -31,8 +33,10 @@ SHAPE_KEYS = {
 }
 PAYLOAD_SHAPES = tuple(k for k in SHAPE_KEYS if k != "plane")
 # an instance's name names files (``cxopt grid``'s default --out, ``cxopt compare``'s outputs): no
-# folder separators, no leading dot ("..", hidden files), no control characters
+# folder separators, no leading dot ("..", hidden files), no control or format characters
+# (:func:`cxopt.values.name_problem`), at most MAX_NAME characters (a file name has at most 255 bytes)
 SAFE_NAME = re.compile(r"[^./\\\x00-\x1f][^/\\\x00-\x1f]*")   # no folder parts, not hidden
+MAX_NAME = 100
 MAX_MASS = 1000.0                       # [kg] a payload for a hand; beyond, loads overflow and mean nothing
 MAX_FRICTION = 10.0                     # μ above this is no Coulomb coefficient (rubber on rubber is ~1-2)
 MAX_FRICTION_EDGES = 256                # the cone's edges: 8 is the default; beyond, a quality study's cost only
@@ -158,7 +162,7 @@ def resolve_instance_path(name_or_path: str | Path) -> Path:
     shipped = shipped_instances()
     if text in shipped:
         return shipped[text]
-    path = Path(text)
+    path = usable_path(text, InstanceError)
     if path.suffix == ".toml" or path.exists():
         if not path.is_file():
             raise InstanceError(path, "", "instance file not found")
@@ -175,9 +179,10 @@ def load_instance(name_or_path: str | Path) -> Instance:
     hand = _read_hand(top, path)
     free, q = _read_joints(top, hand)
     name = top.str("name", path.stem)
-    if not SAFE_NAME.fullmatch(name):
-        top.fail("name", f"must not be empty, start with '.', or hold '/', '\\' or control characters, got {name!r}"
-                         + ("" if top.has("name") else " (the file's stem)"))
+    problem = name_problem(name, MAX_NAME) if SAFE_NAME.fullmatch(name) else \
+        f"must not be empty, start with '.', or hold '/', '\\' or control characters, got {name!r}"
+    if problem:
+        top.fail("name", problem + ("" if top.has("name") else " (the file's stem)"))
     payloads = tuple(_read_payload(t, path, i) for i, t in enumerate(top.tables("payloads")))
     if not payloads:
         top.fail("payloads", "at least one [[payloads]] table is needed")
@@ -261,8 +266,8 @@ def _read_joints(top: Table, hand: HandModel) -> tuple[list[str], np.ndarray]:
 def _shape(t: Table, path: Path, kind: str):
     params = {k: t.data[k] for k in SHAPE_KEYS[kind] if k in t.data}
     if kind == "mesh" and isinstance(params.get("file"), str):
-        f = Path(params["file"])
-        params["file"] = str(f if f.is_absolute() else (path.parent / f).resolve())   # absolute: make_shape
+        f = usable_path(path.parent / params["file"], InstanceError, path, t.key("file"))   # (an absolute one: itself)
+        params["file"] = str(f.resolve())   # absolute: make_shape
         # would resolve a relative one against the instance's folder once more
     try:
         return make_shape(kind, params, str(path))
@@ -312,9 +317,8 @@ def _read_payload(t: Table, path: Path, index: int) -> Payload:
         elif not lower[i] <= position[i] <= upper[i]:
             t.fail("position", f"{c} = {position[i]} is outside [{lower[i]}, {upper[i]}]")
     name = t.str("name", f"payload{index}")
-    if not name.strip() or name == "hand":
-        t.fail("name", f"must not be {name!r} (an obstacle's frame = \"hand\" is the hand's root)"
-               if name == "hand" else "must not be empty")
+    if problem := solid_name_problem(name, payload=True):
+        t.fail("name", problem)
     mass = t.num("mass", 0.1, positive=True)
     if mass > MAX_MASS:
         t.fail("mass", f"must be at most {MAX_MASS:g} kg (a payload for a hand), got {mass:g}")
@@ -332,7 +336,7 @@ def _read_obstacle(t: Table, path: Path, payload_names: list[str], index: int) -
         t.fail("frame", f"must be 'hand' or a payload name ({', '.join(payload_names)}), got {frame!r}")
     pose = Pose(np.array(t.vec("position", 3, [0.0, 0.0, 0.0])), _orientation(t))
     name = t.str("name", f"obstacle{index}")
-    if not name.strip():
-        t.fail("name", "must not be empty")
+    if problem := solid_name_problem(name, payload=False):
+        t.fail("name", problem)
     return Obstacle(name=name, shape=_shape(t, path, kind),
                     frame=frame, pose=pose)

@@ -2,22 +2,27 @@
 
 from __future__ import annotations
 
-import math
 import tomllib
 from pathlib import Path
 from typing import Any
 
 from .errors import InputError
 from .textfile import read_text
+from .values import is_finite, shown
 
 
 def load_toml(path: Path, error: type[InputError]) -> dict:
-    """Parse a TOML file; a missing or malformed file raises ``error`` naming it."""
+    """Parse a TOML file; a missing or malformed file (or one nested deeper than the parser
+    goes) raises ``error`` naming it."""
     text = read_text(path, error)
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise error(path, "", f"not valid TOML ({exc})") from None
+    except RecursionError:
+        raise error(path, "", "nested too deeply (more levels of arrays and tables than the reader takes)") from None
+    except ValueError:              # Python reads no integer of more than 4300 digits
+        raise error(path, "", "holds an integer of more than 4300 digits") from None
 
 
 class Table:
@@ -89,8 +94,8 @@ class Table:
     def _check_num(self, name, value, positive, nonnegative) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.fail(name, f"must be a number, got {type(value).__name__}")
-        if not math.isfinite(value):
-            self.fail(name, f"must be finite, got {value}")
+        if not is_finite(value):         # NaN, inf, or an integer no float holds
+            self.fail(name, f"must be a finite number, got {shown(value)}")
         if positive and value <= 0:
             self.fail(name, f"must be > 0, got {value}")
         if nonnegative and value < 0:

@@ -50,6 +50,11 @@ BAD = [
     ("plane", {"normal": [0, 1], "offset": 0.0}, "normal"),
     ("plane", {"normal": [0, 0, 1]}, "offset"),
     ("torus", {"radius": 1.0}, "shape"),
+    # integers no float holds (valid TOML and JSON): GeometryError, not OverflowError
+    ("sphere", {"radius": 10**400}, "radius"),
+    ("box", {"half_extents": [0.01, 10**400, 0.02]}, "half_extents"),
+    ("plane", {"normal": [0, 0, 1], "offset": -10**400}, "offset"),
+    ("mesh", {"file": "x\x00.obj"}, "file"),
 ]
 
 
@@ -60,6 +65,7 @@ def test_bad_parameters_name_the_key(kind, params, key):
     assert isinstance(e.value, InputError)
     assert e.value.key == key and e.value.path == "inst.toml"
     assert e.value.problem and str(e.value).startswith("inst.toml: ")
+    assert "0" * 30 not in str(e.value) and "\x00" not in str(e.value)       # digits counted, NUL escaped
 
 
 GOOD = [

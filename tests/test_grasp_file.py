@@ -275,3 +275,77 @@ def test_readme_lists_every_field_a_file_has():
     listed = {name for row in section.splitlines() if row.startswith("| `")
               for name in re.findall(r"`(\w+)`", row.split("|")[1])}
     assert set(_grasp("allegro_sphere_table").to_dict()) | {"task"} <= listed
+
+
+BIG = 10 ** 400                         # a JSON integer beyond any float
+
+
+@pytest.mark.parametrize("mutate, key", [
+    (lambda d: d.update(friction=BIG), "friction"),
+    (lambda d: d["joints"].update({"joint_1.0": BIG}), "joints.joint_1.0"),
+    (lambda d: d["objects"][0].update(size=[BIG]), "objects[0].size"),
+    (lambda d: d["objects"][0].update(mass=BIG), "objects[0].mass"),
+    (lambda d: d["objects"][0].update(position=[BIG, 0, 0]), "objects[0].position"),
+    (lambda d: d["contacts"][0].update(signed_distance=BIG), "contacts[0].signed_distance"),
+    (lambda d: d["quality"].update(value=BIG), "quality.value"),
+])
+def test_an_integer_too_large_for_a_float_names_its_key_not_its_digits(tmp_path, mutate, key):
+    d = _grasp("allegro_sphere_table").to_dict()
+    mutate(d)
+    p = tmp_path / "big.jsonl"
+    p.write_text(json.dumps(d) + "\n")
+    with pytest.raises(ResultFileError) as err:
+        read_grasps(p)
+    assert err.value.key == f"line 1: {key}" and "0" * 30 not in str(err.value)
+
+
+@pytest.mark.parametrize("name, text, key", [
+    ("deep.jsonl", "[" * 100_000 + "]" * 100_000 + "\n", "line 1"),
+    ("deep.json", '{"a": ' + "[" * 100_000 + "]" * 100_000 + "}", ""),
+])
+def test_a_json_file_nested_too_deeply_is_its_error(tmp_path, name, text, key):
+    p = tmp_path / name
+    p.write_text(text)
+    with pytest.raises(ResultFileError) as err:
+        read_grasps(p)
+    assert (err.value.path, err.value.key) == (str(p), key) and "nested too deeply" in err.value.problem
+
+
+@pytest.mark.parametrize("mutate, key", [
+    (lambda d: d.update(instance="\ud800"), "instance"),
+    (lambda d: d["contacts"][0].update(link="\ud800"), "contacts[0].link"),
+    (lambda d: (d["objects"][0].update(name="\udcff"), d["contacts"][0].update(object="\udcff")), "objects[0].name"),
+    (lambda d: d["joints"].update({"\udcff": 0.0}), "joints.\udcff"),
+])
+def test_a_lone_surrogate_is_not_text(tmp_path, mutate, key):
+    """``"\\ud800"`` is valid JSON but no Unicode text (it cannot be printed or given to MuJoCo)."""
+    d = _grasp("allegro_sphere_table").to_dict()
+    mutate(d)
+    p = tmp_path / "s.json"
+    p.write_text(json.dumps(d))                 # ensure_ascii: written as the escape \ud800
+    with pytest.raises(ResultFileError) as err:
+        read_grasps(p)
+    assert err.value.key == key and "not valid Unicode text" in err.value.problem
+    str(err.value).encode()                     # the message prints (the surrogate escaped)
+
+
+@pytest.mark.parametrize("mutate, key", [
+    (lambda d: d["objects"][0].update(name=""), "objects[0].name"),
+    (lambda d: d["objects"][0].update(name="hand"), "objects[0].name"),
+    (lambda d: d["objects"][0].update(name="a\nb"), "objects[0].name"),
+    (lambda d: d["obstacles"][0].update(name=" "), "obstacles[0].name"),
+    (lambda d: d.update(hand_urdf="a" * 300 + ".urdf"), "hand_urdf"),
+    (lambda d: d.update(hand_urdf="/tmp/x\x00.urdf"), "hand_urdf"),
+    (lambda d: d["objects"][0].update(shape="mesh", mesh="a" * 300 + ".obj", scale=1.0), "objects[0].mesh"),
+    (lambda d: d["objects"][0].update(shape="mesh", mesh="x\x00.obj", scale=1.0), "objects[0].mesh"),
+])
+def test_names_as_an_instances_and_paths_no_file_can_have(tmp_path, mutate, key):
+    """Payload names as an instance file allows them; a path too long or with a NUL byte is
+    its key's error (not ``OSError``, ``ValueError``), the NUL escaped in the message."""
+    d = _grasp("allegro_sphere_table").to_dict()
+    mutate(d)
+    p = tmp_path / "n.json"
+    p.write_text(json.dumps(d))
+    with pytest.raises(ResultFileError) as err:
+        read_grasps(p)
+    assert err.value.key == key and "\x00" not in str(err.value) and "\n" not in str(err.value)

@@ -320,6 +320,16 @@ _UTAH_SPEC = (DATA / "utah_mit" / "utah_mit.toml").read_text()
     ('name = "utah_mit"', "name = 3", "name", "must be a non-empty string"),
     ("description = ", "description = 7", "description", "must be a string"),
     ('root = "palm"', "root = 1", "root", "must be a string"),
+    # an integer no float holds; paths no file can have (not OSError or ValueError)
+    pytest.param("frozen = {}", "frozen = {ring_roll = 1" + "0" * 400 + "}", "frozen.ring_roll",
+                 "must be a finite number [deg]", id="frozen-integer-beyond-floats"),
+    pytest.param('urdf = "utah_mit.urdf"', f'urdf = "{"a" * 300}.urdf"', "urdf", "File name too long",
+                 id="urdf-name-too-long"),
+    ('urdf = "utah_mit.urdf"', 'urdf = "utah\\u0000.urdf"', "urdf", "a path cannot hold a NUL byte"),
+    ('urdf = "utah_mit.urdf"', 'urdf = "utah_mit.urdf"\npackage_dirs = ["\\u0000"]', "package_dirs[0]",
+     "a path cannot hold a NUL byte"),
+    pytest.param('urdf = "utah_mit.urdf"', 'urdf = "utah_mit.urdf"\ndeep = ' + "[" * 50_000 + "]" * 50_000, "",
+                 "nested too deeply", id="nested-too-deeply"),
 ])
 def test_a_bad_hand_spec_is_one_hand_error(tmp_path, old, new, key, problem):
     """Every key of a hand spec has its type checked: a HandError naming the spec and the key

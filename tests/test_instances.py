@@ -3,6 +3,7 @@ gives an InstanceError naming the file and the key."""
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -311,3 +312,64 @@ def test_an_instance_file_that_is_not_utf8_names_the_byte_and_line(tmp_path):
     with pytest.raises(InstanceError) as err:
         load_instance(path)
     assert err.value.key == "" and "not UTF-8 text (byte 0xff on line 2)" in err.value.problem
+
+
+BIG = "1" + "0" * 400                   # valid TOML, beyond any float
+
+
+@pytest.mark.parametrize("edit, key", [
+    (lambda s: s.replace("radius = 0.03", f"radius = {BIG}"), "payloads[0].radius"),
+    (lambda s: s.replace("position = [0.06, 0.0, 0.07]", f"position = [{BIG}, 0.0, 0.07]"), "payloads[0].position[0]"),
+    (lambda s: s + f"[contact]\nfriction = {BIG}\n", "contact.friction"),
+    (lambda s: s + f"[quality]\nfriction_edges = {BIG}\n", "quality.friction_edges"),
+    (lambda s: s.replace("[joints]", f'[joints]\nvalues = {{ "joint_1.0" = {BIG} }}'), "joints.values.joint_1.0"),
+    (lambda s: s + PLANE.replace("[0, 0, 1]", f"[0, 0, {BIG}]"), "obstacles[0].normal"),
+])
+def test_an_integer_too_large_for_a_float_names_its_key_not_its_digits(write_toml, edit, key):
+    path = write_toml(edit(BASE))
+    with pytest.raises(InstanceError) as err:
+        load_instance(path)
+    assert (err.value.path, err.value.key) == (str(path), key)
+    assert "finite" in err.value.problem and "0" * 30 not in str(err.value)
+
+
+def test_a_toml_file_nested_too_deeply_is_its_error(write_toml):
+    path = write_toml(BASE + "deep = " + "[" * 50_000 + "]" * 50_000 + "\n")
+    with pytest.raises(InstanceError) as err:
+        load_instance(path)
+    assert (err.value.path, err.value.key) == (str(path), "") and "nested too deeply" in err.value.problem
+
+
+@pytest.mark.parametrize("edit, key", [
+    (lambda s: s.replace('hand = "allegro"', f'hand = "{"a" * 300}.urdf"'), "hand"),
+    (lambda s: s.replace('hand = "allegro"', 'hand = "x\\u0000.urdf"'), "hand"),
+    (lambda s: s.replace('shape = "sphere"\nradius = 0.03', f'shape = "mesh"\nfile = "{"a" * 300}.obj"'),
+     "payloads[0].file"),
+    (lambda s: s.replace('shape = "sphere"\nradius = 0.03', 'shape = "mesh"\nfile = "pea\\u0000nut.obj"'),
+     "payloads[0].file"),
+])
+def test_a_path_no_file_can_have_is_the_error_of_its_key(write_toml, edit, key):
+    """A name too long for the system, a NUL byte: the key's error (not ``OSError`` or
+    ``ValueError``), its message one printable line (the NUL escaped)."""
+    path = write_toml(edit(BASE))
+    with pytest.raises(InstanceError) as err:
+        load_instance(path)
+    assert (err.value.path, err.value.key) == (str(path), key)
+    assert "\x00" not in str(err.value) and ("File name too long" in str(err.value) or "\\x00" in str(err.value))
+
+
+@pytest.mark.parametrize("name", ["a\x7fb", "a\u202eb", "a\u2028b", "a\x85b", "a" * 101, " "])
+def test_an_instance_name_without_control_characters_and_at_most_100_characters(write_toml, name):
+    path = write_toml(BASE.replace('name = "t"', f"name = {json.dumps(name)}"))
+    with pytest.raises(InstanceError) as err:
+        load_instance(path)
+    assert err.value.key == "name" and "\x7f" not in str(err.value) and "\u202e" not in str(err.value)
+    assert load_instance(write_toml(BASE.replace('name = "t"', f'name = "{"a" * 100}"'))).name == "a" * 100
+
+
+@pytest.mark.parametrize("table, key", [("payloads", "payloads[0].name"), ("obstacles", "obstacles[0].name")])
+def test_payload_and_obstacle_names_hold_no_control_characters(write_toml, table, key):
+    text = BASE.replace('name = "ball"', 'name = "a\\nb"') if table == "payloads" else BASE + PLANE + 'name = "a\\tb"\n'
+    with pytest.raises(InstanceError) as err:
+        load_instance(write_toml(text))
+    assert err.value.key == key and "\n" not in str(err.value) and "\t" not in str(err.value)

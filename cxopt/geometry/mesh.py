@@ -12,6 +12,7 @@ import numpy as np
 
 from .. import paths
 from ..errors import GeometryError
+from ..textfile import usable_path
 from ._checks import positive, positive_vector
 from ._spline import ORDERS, TensorSpline
 from ._triangles import EAB, EBC, ECA, VA, VB, VC, closest_on_triangles
@@ -24,6 +25,7 @@ _FACT = (1, 1, 2, 6)  # k! for the Taylor terms of order k ≤ 3
 
 def _load(path: Path, scale: np.ndarray, source: str):
     import trimesh
+    usable_path(path, GeometryError, source, "file")
     if not path.is_file():
         raise GeometryError(source, "file", f"no such mesh file: {path}")
     try:

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from .. import paths
 from ..errors import HandError
+from ..textfile import usable_path
 from .model import HandModel
 from .spec import HandSpec, read_hand_spec
 
@@ -76,7 +77,7 @@ def load_hand(hand: str | Path, source: str | Path | None = None) -> HandModel:
         return _load_cached(SHIPPED[text])
     if m := _PARAMETRIC.match(text):
         return _load_cached(_parametric_spec(int(m[1]), int(m[2]), source))
-    path = Path(hand)
+    path = usable_path(hand, HandError, source, "hand")
     if path.suffix == ".toml":
         if not path.is_file():
             raise HandError(source or path, "hand", f"hand spec not found: {path}")

@@ -13,6 +13,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import HandError
+from ..textfile import usable_path
 from .resources import cmeel_share_dirs
 from .spec import HandSpec
 from .urdfcheck import check_urdf_xml, mesh_candidates, mesh_link, urdfdom_quiet
@@ -172,7 +173,7 @@ class HandModel:
     def __init__(self, spec: HandSpec):
         self.spec = spec
         self.name = spec.name
-        self.urdf_path = Path(spec.urdf).resolve()
+        self.urdf_path = usable_path(spec.urdf, HandError, spec.source, "urdf").resolve()
         if not self.urdf_path.is_file():
             raise HandError(spec.source or self.urdf_path, "urdf", f"URDF file not found: {self.urdf_path}")
         package_dirs = [str(p) for p in [*spec.package_dirs, self.urdf_path.parent, *cmeel_share_dirs()]]

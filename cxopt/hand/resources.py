@@ -6,6 +6,7 @@ import importlib.metadata
 from pathlib import Path
 
 from ..errors import HandError
+from ..textfile import usable_path
 
 
 def cmeel_share_dirs() -> list[Path]:
@@ -29,7 +30,7 @@ def resolve_package_uri(uri: str, package_dirs: list[Path] = (), source: str | P
     """
     rest = uri.removeprefix("package://")
     for base in [*package_dirs, *cmeel_share_dirs()]:
-        candidate = Path(base) / rest
+        candidate = usable_path(Path(base) / rest, HandError, source or uri, "urdf")
         if candidate.is_file():
             return candidate
     raise HandError(source or uri, "urdf", f"cannot find {uri} in any package folder "

@@ -13,13 +13,13 @@ thumb = ["thumb_roll_link", "thumb_proximal", "thumb_medial", "thumb_distal", "t
 
 from __future__ import annotations
 
-import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import HandError
-from ..textfile import read_text
+from ..textfile import usable_path
+from ..tomlread import load_toml
+from ..values import is_finite
 from .resources import resolve_package_uri
 
 _KEYS = {"name", "urdf", "root", "contact_links", "fingers", "frozen", "package_dirs", "description"}
@@ -53,26 +53,21 @@ def _str_list(path, key, value, links: bool = False) -> list[str]:
 
 def read_hand_spec(path: str | Path) -> HandSpec:
     """Read and validate a hand spec TOML file; raises :class:`HandError` naming the key."""
-    path = Path(path)
+    path = usable_path(path, HandError)
     if not path.is_file():
         raise HandError(path, "", "hand spec file not found")
-    try:
-        data = tomllib.loads(read_text(path, HandError))
-    except tomllib.TOMLDecodeError as exc:
-        raise HandError(path, "", f"not valid TOML ({exc})") from None
+    data = load_toml(path, HandError)
     unknown = sorted(set(data) - _KEYS)
     if unknown:
         raise HandError(path, unknown[0], f"unknown key (allowed: {', '.join(sorted(_KEYS))})")
     if not isinstance(data.get("urdf"), str):
         raise HandError(path, "urdf", "missing or not a string (path of the URDF)")
-    pkgs = [Path(p) if Path(p).is_absolute() else path.parent / p
-            for p in _str_list(path, "package_dirs", data.get("package_dirs", []))]
+    pkgs = [usable_path(path.parent / p, HandError, path, f"package_dirs[{i}]")      # (an absolute p: itself)
+            for i, p in enumerate(_str_list(path, "package_dirs", data.get("package_dirs", [])))]
     if data["urdf"].startswith("package://"):
         urdf = resolve_package_uri(data["urdf"], pkgs, source=path)
     else:
-        urdf = Path(data["urdf"])
-        if not urdf.is_absolute():
-            urdf = path.parent / urdf
+        urdf = usable_path(path.parent / data["urdf"], HandError, path, "urdf")
     fingers = None
     if "fingers" in data:
         if not isinstance(data["fingers"], dict) or not data["fingers"]:
@@ -86,7 +81,7 @@ def read_hand_spec(path: str | Path) -> HandSpec:
         raise HandError(path, "frozen", "must be a table joint name -> value [deg]")
     frozen = {}
     for k, v in data.get("frozen", {}).items():
-        if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
+        if not is_finite(v):
             raise HandError(path, f"frozen.{k}", "must be a finite number [deg]")
         frozen[k] = float(v)
     name = data.get("name", path.stem)

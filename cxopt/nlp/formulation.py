@@ -17,6 +17,7 @@ from pathlib import Path
 
 from ..errors import FormulationError
 from ..paths import formulations_dir
+from ..textfile import usable_path
 from ..tomlread import Table, load_toml
 
 CONTACT_CHOICES = ("warm_start", "complementarity", "both")
@@ -160,10 +161,10 @@ def formulation_names() -> list[str]:
 
 def resolve_formulation_path(name_or_path: str | Path) -> Path:
     text = str(name_or_path)
+    path = usable_path(text, FormulationError)       # first: the shipped candidate has the same name
     candidate = formulations_dir() / f"{text}.toml"
     if candidate.is_file():
         return candidate
-    path = Path(text)
     if path.suffix == ".toml" or path.exists():
         if not path.is_file():
             raise FormulationError(path, "", "formulation file not found")
