@@ -118,7 +118,19 @@ def test_mesh_options_go_over_the_others(tmp_path):
     ("[ipopt_mesh]\nmu_strategy = 3\n", "ipopt_mesh.mu_strategy", "must be a string"),
     ("[ipopt_retry_mesh]\nmax_iter = -1\n", "ipopt_retry_mesh.max_iter", "0 <= max_iter <= +inf"),
     ("[ipopt]\nmax_iter = false\n", "ipopt.max_iter", "got bool"),           # would run 0 iterations
-])
+    # beyond Ipopt's 32-bit integers CasADi wraps (2**40 ran 0 iterations); NaN, inf: no number
+    ("[ipopt]\nmax_iter = 1099511627776\n", "ipopt.max_iter", "from -2147483648 to 2147483647"),
+    ("[ipopt_retry]\nmax_iter = -2147483649\n", "ipopt_retry.max_iter", "from -2147483648 to 2147483647"),
+    ("[ipopt]\nmax_iter = 1" + "0" * 400 + "\n", "ipopt.max_iter", "got an integer of 401 digits"),
+    ("[ipopt]\ntol = 1" + "0" * 400 + "\n", "ipopt.tol", "must be a finite number, got an integer of 401 digits"),
+    ("[ipopt]\ntol = nan\n", "ipopt.tol", "must be a finite number, got nan"),
+    ("[ipopt]\nmax_wall_time = inf\n", "ipopt.max_wall_time", "must be a finite number, got inf"),
+    ("[ipopt_retry]\nmu_init = nan\n", "ipopt_retry.mu_init", "must be a finite number"),
+    ("[ipopt_mesh]\nbound_push = -inf\n", "ipopt_mesh.bound_push", "must be a finite number"),
+    ("[ipopt_retry_mesh]\nobj_scaling_factor = nan\n", "ipopt_retry_mesh.obj_scaling_factor", "finite number"),
+    ("[ipopt]\nmu_strategy = nan\n", "ipopt.mu_strategy", "must be a string"),
+    ("[weights]\nforce = 1" + "0" * 400 + "\n", "weights.force", "must be a finite number, got an integer of 401"),
+], ids=lambda v: v[:40] if isinstance(v, str) else None)
 def test_ipopt_options_are_checked_by_ipopt_at_load(tmp_path, capsys, text, key, says):
     """Every option of the four Ipopt tables is tried on Ipopt when the file is read: unknown,
     wrongly typed or out-of-range options name the file and the key, and Ipopt's own complaint
@@ -128,7 +140,7 @@ def test_ipopt_options_are_checked_by_ipopt_at_load(tmp_path, capsys, text, key,
     with pytest.raises(FormulationError) as err:
         load_formulation(path)
     assert err.value.key == key and says in err.value.problem and str(path) in str(err.value)
-    assert capsys.readouterr().out == ""
+    assert capsys.readouterr().out == "" and "0" * 30 not in str(err.value)
 
 
 def test_a_true_or_false_option_given_in_code_is_rejected():

@@ -6,17 +6,24 @@ detected by Ipopt") and prints the reason on stdout. :func:`option_problem` crea
 ``min x²`` with the one option (about a millisecond; remembered per value) and turns Ipopt's
 complaint into a few words: an unknown option, a value of the wrong type, or a value outside
 the option's range or list (Ipopt's own range, e.g. ``0 < tol <= +inf``). A float with a
-fraction for an integer option (which CasADi would truncate) is a wrong type too.
+fraction for an integer option (which CasADi would truncate) is a wrong type too, and so is a
+whole number beyond Ipopt's 32-bit integers (which CasADi would wrap: ``max_iter = 2**40`` ran
+0 iterations); a NaN or an infinity is no number for any option (Ipopt would take ``tol = nan``
+and stop at once).
 """
 
 from __future__ import annotations
 
 import contextlib
 import io
+import math
 import re
+
+from ..values import is_finite, shown
 
 _PROBLEMS: dict[tuple[str, str, str], str | None] = {}
 _TYPES = {"is_int()": "a whole number", "is_double()": "a number", "is_string()": "a string"}
+INT_MIN, INT_MAX = -2**31, 2**31 - 1         # Ipopt's integer options are C ints
 
 
 def _create(key: str, value) -> tuple[str, str]:
@@ -41,12 +48,12 @@ def _invalid_setting(key: str, value, printed: str) -> str:
         start = lines.index("Valid Settings:") + 1
         names = [ln.split()[0] for ln in lines[start:] if ln.startswith("\t") and ln.split()]
         if names:
-            return f"{value!r} is not a valid setting (one of {', '.join(names)})"
+            return f"{shown(value)} is not a valid setting (one of {', '.join(names)})"
     for ln in lines:
         m = re.fullmatch(r"\s*(\S+ <=? )\(.*\)( <=? \S+)\s*", ln)
         if m:
-            return f"{value!r} is not a valid setting (Ipopt needs {m.group(1)}{key}{m.group(2)})"
-    return f"{value!r} is not a valid setting"
+            return f"{shown(value)} is not a valid setting (Ipopt needs {m.group(1)}{key}{m.group(2)})"
+    return f"{shown(value)} is not a valid setting"
 
 
 def option_problem(key: str, value) -> str | None:
@@ -54,23 +61,45 @@ def option_problem(key: str, value) -> str | None:
     memo = (key, type(value).__name__, repr(value))
     if memo in _PROBLEMS:
         return _PROBLEMS[memo]
+    problem = _number_problem(key, value)
+    if problem is not None:
+        _PROBLEMS[memo] = problem
+        return problem
     error, printed = _create(key, value)
-    problem = None
     if "No such IPOPT option" in error:
         problem = "not an Ipopt option"
     elif isinstance(value, bool):            # CasADi would pass true/false on as 1/0
         problem = f"must be a number or a string, got {str(value).lower()} (Ipopt's yes/no options take \"yes\" or \"no\")"
     elif "type mismatch" in error:
         kind = next((v for k, v in _TYPES.items() if k in error), "another type")
-        problem = f"must be {kind}, got {value!r}"
+        problem = f"must be {kind}, got {shown(value)}"
     elif "is not a valid setting" in printed:
         problem = _invalid_setting(key, value, printed)
     elif error:
-        problem = f"Ipopt rejects {value!r} ({error.strip().splitlines()[-1]})"
+        problem = f"Ipopt rejects {shown(value)} ({error.strip().splitlines()[-1]})"
     elif isinstance(value, float) and not value.is_integer() and "is_int()" in _create(key, "")[0]:
-        problem = f"must be a whole number, got {value!r}"
+        problem = f"must be a whole number, got {shown(value)}"
     _PROBLEMS[memo] = problem
     return problem
+
+
+def _number_problem(key: str, value) -> str | None:
+    """What CasADi would pass on to Ipopt wrong (None if nothing, or not a number option): a
+    NaN or an infinity, an integer no float holds, a whole number outside
+    [:data:`INT_MIN`, :data:`INT_MAX`] for an integer option."""
+    big = isinstance(value, int) and not isinstance(value, bool) and not INT_MIN <= value <= INT_MAX
+    if not (big or isinstance(value, float) and not math.isfinite(value)):
+        return None
+    error = _create(key, "")[0]                  # a number option refuses a string: its type
+    if "No such IPOPT option" in error:
+        return "not an Ipopt option"
+    if "type mismatch" not in error:             # a string option: the type check says so
+        return None
+    if big and "is_int()" in error:
+        return f"must be a whole number from {INT_MIN} to {INT_MAX} (Ipopt's integers), got {shown(value)}"
+    if not is_finite(value):
+        return f"must be a finite number, got {shown(value)}"
+    return None
 
 
 def check_options(options: dict, fail) -> None:
