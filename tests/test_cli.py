@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -103,7 +104,9 @@ def _bad_outputs(tmp_path):
         (tmp_path / f"a_folder{suffix}").mkdir()
     return [("/proc/cxopt_test/{name}", "cannot write in /proc"),
             (str(tmp_path / "a_file" / "{name}"), "is a file, not a folder"),
-            (str(tmp_path / "a_folder{suffix}"), "is a folder, not a file")]
+            (str(tmp_path / "a_folder{suffix}"), "is a folder, not a file"),
+            (str(tmp_path / ("a" * 300 + "{suffix}")), "File name too long"),      # was OSError from is_dir()
+            ("", "must not be empty")]                                            # solve wrote nothing
 
 
 @pytest.mark.parametrize("command, flag, suffix", [
@@ -156,6 +159,87 @@ def test_compare_output_folder_is_checked_before_any_work(tmp_path, capsys, monk
         assert main(["compare", "paper_utah_mit_sphere", "--out", str(out)]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and str(out) in err[0] and says in err[0]
+
+
+def test_folders_and_inputs_no_file_can_have_are_one_line_exit_2(tmp_path, capsys, monkeypatch):
+    """A path component too long for the system (or a NUL byte) on the command line, for an
+    output folder or an input file: one line naming the path, exit 2 (was ``OSError``)."""
+    long = str(tmp_path / ("a" * 300))
+    grasps = _grasp_file(tmp_path)
+    for argv, says in ((["grid", "paper_utah_mit_sphere", "--figures", long], f"{long}: --figures: File name too long"),
+                       (["compare", "paper_utah_mit_sphere", "--out", long], f"{long}: --out: File name too long"),
+                       (["check", long + ".toml"], f"{long}.toml: File name too long"),
+                       (["check", long], f"{long}: File name too long"),
+                       (["validate", long + ".json"], f"{long}.json: File name too long"),
+                       (["show", long + ".json", "--out", str(tmp_path / "p.png")], f"{long}.json: File name too long"),
+                       (["solve", "-f", long], f"{long}: File name too long"),
+                       (["solve", "-f", long + ".toml"], f"{long}.toml: File name too long"),
+                       (["validate", str(grasps), "--out", "x\x00.json"], "x\\x00.json: --out: a path cannot hold a NUL")):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith(f"cxopt {argv[0]}: error: ") and says in err[0], err
+
+
+def test_validate_refuses_to_write_its_results_over_an_input(tmp_path, capsys, monkeypatch):
+    """``cxopt validate G.json --out G.json`` overwrote the grasps it tested with its results."""
+    from cxopt.grasp import read_grasps, write_grasps
+
+    path = write_grasps(tmp_path / "g.json", read_grasps(_grasp_file(tmp_path)))
+    before = path.read_text()
+    (tmp_path / "link.json").symlink_to(path)
+    monkeypatch.chdir(tmp_path)
+    for out in (path, "g.json", "sub/../g.json", "link.json"):
+        assert main(["validate", str(path), "--out", str(out), "--quiet"]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert err == [f"cxopt validate: error: {out}: --out: is the grasp file {path} to test: the results "
+                       "would overwrite it"]
+    assert path.read_text() == before
+
+
+def test_an_os_error_about_a_file_no_check_caught_is_one_line_exit_2(capsys, monkeypatch):
+    """The safety net: an ``OSError`` with a file name is ``<file>: <reason>``, exit 2."""
+    import errno
+
+    import cxopt.cli.check
+
+    def fail(*_):
+        raise OSError(errno.ENAMETOOLONG, "File name too long", "/tmp/x\x00y")
+
+    monkeypatch.setattr(cxopt.cli.check, "load_instance", fail)
+    assert main(["check", "paper_utah_mit_sphere"]) == 2
+    assert capsys.readouterr().err.splitlines() == ["cxopt check: error: /tmp/x\\x00y: File name too long"]
+
+
+def test_show_bounds_a_slices_resolution_before_reading_the_grasps(tmp_path, capsys):
+    """--resolution 100000 tried to allocate 74 GiB: at most the grid's default cell budget."""
+    from cxopt.viz.slice_data import MAX_RESOLUTION
+
+    assert MAX_RESOLUTION ** 2 <= 20_000_000 < (MAX_RESOLUTION + 1) ** 2
+    for n in (2, MAX_RESOLUTION + 1, 100000):
+        argv = ["show", str(tmp_path / "none.json"), "--out", str(tmp_path / "s.png"), "--slice", "a", "b",
+                "--resolution", str(n)]
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and f"--resolution: must be from 3 to {MAX_RESOLUTION}" in err[0] and f"got {n}" in err[0]
+
+
+def test_a_bad_jit_limit_in_the_environment_is_one_line_exit_2(monkeypatch):
+    from cxopt.environment import positive_int
+    from cxopt.errors import InputError
+
+    for text in ("abc", "0", "-5", "1.5"):
+        monkeypatch.setenv("CXOPT_X", text)
+        with pytest.raises(InputError) as err:
+            positive_int("CXOPT_X", 7)
+        assert err.value.path == "CXOPT_X" and repr(text) in err.value.problem
+    monkeypatch.setenv("CXOPT_X", " 12 ")
+    assert positive_int("CXOPT_X", 7) == 12
+    monkeypatch.delenv("CXOPT_X")
+    assert positive_int("CXOPT_X", 7) == 7
+    r = subprocess.run([sys.executable, "-m", "cxopt", "instances"], capture_output=True, text=True,
+                       env={**os.environ, "CXOPT_JIT_MAX_INSTRUCTIONS": "abc"})
+    assert r.returncode == 2 and r.stderr.splitlines() == [
+        "cxopt: error: CXOPT_JIT_MAX_INSTRUCTIONS: must be a whole number >= 1, got 'abc'"]
 
 
 def test_output_checks_create_nothing(tmp_path):

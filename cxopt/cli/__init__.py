@@ -1,8 +1,9 @@
 """The ``cxopt`` command: subcommands that only call the library.
 
 Each subcommand is a module here with ``register(subparsers)`` and ``run(args) -> int``.
-Bad input gives one line on stderr and exit code 2 (a bad command line too: :mod:`.parser`);
-other cxopt errors exit code 1; Ctrl-C one line and exit code 130.
+Bad input gives one line on stderr and exit code 2 (a bad command line too: :mod:`.parser`;
+an ``OSError`` about a file that no check caught too: ``<file>: <reason>``); other cxopt errors
+exit code 1; Ctrl-C one line and exit code 130.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import sys
 
 from .. import __version__
 from ..errors import CxoptError, InputError
-from .parser import OneLineParser
+from .parser import OneLineParser, os_error_line
 
 SUBCOMMANDS = ("instances", "check", "grid", "solve", "validate", "show", "batch", "compare")
 
@@ -37,6 +38,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("cxopt: interrupted", file=sys.stderr)
         return 130
+    except CxoptError as exc:               # read at import: a bad CXOPT_* environment variable
+        print(f"cxopt: error: {exc}", file=sys.stderr)
+        return getattr(exc, "exit_code", 1)
     args = parser.parse_args(argv)
     if not getattr(args, "run", None):
         parser.print_help()
@@ -55,6 +59,11 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:                 # the reader of stdout went away (``| head``): no traceback
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())   # nor at the exit's flush
         return 1
+    except OSError as exc:                  # a user's path no check caught (a name too long, ...)
+        if exc.filename is None:
+            raise
+        print(f"cxopt {args.command}: error: {os_error_line(exc)}", file=sys.stderr)
+        return 2
 
 
 def _run(args) -> int:

@@ -66,7 +66,7 @@ def parse(args) -> dict:
     if args.scheduler and args.executor != "dask":
         raise InputError("--scheduler", "", "only with --executor dask")
     out = check_file(args.out, "--out", (".jsonl",))
-    if args.summary:
+    if args.summary is not None:
         check_file(args.summary, "--summary", (".json",))
     limit = _number(args.time_limit, "time-limit", 0, float)
     starts, seed = check_starts_seed(_number(args.starts, "starts", 1), _number(args.seed, "seed", 0),

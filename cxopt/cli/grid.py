@@ -124,8 +124,8 @@ def run(args) -> int:
     top = _int(args.top, "top", 0)
     max_cells = _int(args.max_cells, "max-cells", 1)
     max_combos = _int(args.max_combos, "max-combos", 1)
-    out = check_file(args.out, "--out", GRASP_SUFFIXES, replaced=True) if args.out else None   # before any work
-    figure_dir = check_folder(args.figures, "--figures") if args.figures and not args.no_figures else None
+    out = check_file(args.out, "--out", GRASP_SUFFIXES, replaced=True) if args.out is not None else None  # before any work
+    figure_dir = check_folder(args.figures, "--figures") if args.figures is not None and not args.no_figures else None
     inst = load_instance(args.instance)
     space = CXSpace(inst)
     counts = parse_resolution(args.resolution, space.dim, space.names)

@@ -13,10 +13,19 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from ..errors import InputError
+from ..textfile import usable_path
 
 
 def _reason(exc: OSError) -> str:
     return exc.strerror or str(exc)
+
+
+def _named(path: str | Path, flag: str) -> Path:
+    """``path`` as a :class:`Path`: InputError naming ``flag`` if it is empty (``--out ""``, which
+    would be the current folder), holds a NUL byte or is refused by the system (a name too long)."""
+    if not str(path):
+        raise InputError(flag, "", "must not be empty (give a file or folder name)")
+    return usable_path(path, InputError, None, flag)
 
 
 def _probe(folder: Path, flag: str, shown: Path, where: str) -> None:
@@ -48,8 +57,8 @@ def check_file(path: str | Path, flag: str, suffixes: tuple[str, ...] = (), *, i
     ``suffixes`` (when given) allowed endings; not a folder; an existing file writable, unless
     ``replaced`` (the writer puts a new file in its place, as :func:`cxopt.grasp.write_grasps`
     does: only the folder must be writable); the nearest existing folder above it writable.
-    Creates nothing. InputError naming ``flag`` else."""
-    path = Path(path)
+    Creates nothing. InputError naming ``flag`` else (an empty path too)."""
+    path = _named(path, flag)
     suffix = path.suffix.lower() if ignore_case else path.suffix
     if suffixes and suffix not in suffixes:
         raise InputError(path, flag, f"must end in {' or '.join(suffixes)}")
@@ -68,8 +77,8 @@ def check_file(path: str | Path, flag: str, suffixes: tuple[str, ...] = (), *, i
 def check_folder(path: str | Path, flag: str) -> Path:
     """``path`` as a :class:`Path` if a command can write files into it: an existing writable
     folder, or a missing one whose nearest existing ancestor is a writable folder. Creates
-    nothing. InputError naming ``flag`` else."""
-    path = Path(path)
+    nothing. InputError naming ``flag`` else (an empty path too)."""
+    path = _named(path, flag)
     if path.exists() and not path.is_dir():
         raise InputError(path, flag, "is a file, not a folder")
     if path.is_dir():

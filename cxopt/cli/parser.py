@@ -22,14 +22,27 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {line} (see {self.prog} --help)\n")
 
 
+def os_error_line(exc: OSError) -> str:
+    """``<file>: <reason>`` of an ``OSError`` about a file, on one printable line."""
+    from ..values import printable
+
+    return printable(f"{exc.filename}: {exc.strerror or exc}")
+
+
 def one_line_errors(prog: str, run: Callable[[], int]) -> int:
     """``run()``'s exit code; a :class:`~cxopt.errors.CxoptError` it raises (a bad file, a
-    missing URDF link, no MuJoCo) is one line ``<prog>: error: <message>`` on stderr and 2, as
-    ``cxopt`` itself does for bad input (the ``python -m cxopt.…`` tools' main)."""
+    missing URDF link, no MuJoCo), or an ``OSError`` about a file, is one line
+    ``<prog>: error: <message>`` on stderr and 2, as ``cxopt`` itself does for bad input (the
+    ``python -m cxopt.…`` tools' main)."""
     from ..errors import CxoptError
 
     try:
         return run()
     except CxoptError as e:
         print(f"{prog}: error: {e}", file=sys.stderr)
+        return 2
+    except OSError as e:
+        if e.filename is None or isinstance(e, BrokenPipeError):
+            raise
+        print(f"{prog}: error: {os_error_line(e)}", file=sys.stderr)
         return 2

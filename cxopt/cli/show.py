@@ -59,6 +59,10 @@ def register(sub):
 
 def run(args) -> int:
     check_file(args.out, "--out", (".png",), ignore_case=True)
+    if args.slice:
+        from ..viz.slice_data import check_resolution
+
+        check_resolution(args.resolution, args.result)      # before the grasps are read
     from ..batch.skip import skipped_lines
 
     grasps = read_grasps(args.result, allow_empty=False)

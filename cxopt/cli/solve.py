@@ -52,7 +52,7 @@ def _reasons(report, width: int = 100) -> str:
 
 def run(args) -> int:
     check_starts_seed(args.starts, args.seed, ("--starts", "--seed"))
-    out = check_file(args.out, "--out", GRASP_SUFFIXES, replaced=True) if args.out else None
+    out = check_file(args.out, "--out", GRASP_SUFFIXES, replaced=True) if args.out is not None else None
     inst = load_instance(args.instance)
     warn("solve", screen(inst, "solve"))     # what cxopt check says of the instance, before solving
     report = run_pipeline(inst, args.formulation, args.starts, args.seed)

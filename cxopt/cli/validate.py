@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -55,6 +56,11 @@ def _skipped_text(skipped: dict[str, int]) -> str:
     return ", ".join(parts) + " skipped" if parts else ""
 
 
+def _same_file(a: Path, b: Path) -> bool:
+    """``a`` and ``b`` name one file (the same path once resolved, or the same existing file)."""
+    return a.resolve() == b.resolve() or (a.exists() and b.exists() and os.path.samefile(a, b))
+
+
 def run(args) -> int:
     from ..batch.skip import SUPERSEDED, TASK_ERROR, skipped_lines
     from ..sim._mujoco import import_mujoco
@@ -62,11 +68,13 @@ def run(args) -> int:
     from ..sim.batch import params_with, summarize, validate_grasps
 
     params = params_with(args.overrides)
-    out = check_file(args.out, "--out", (".json",)) if args.out else None
-    figure = check_file(args.figure, "--figure", (".png",), ignore_case=True) if args.figure else None
+    out = check_file(args.out, "--out", (".json",)) if args.out is not None else None
+    figure = check_file(args.figure, "--figure", (".png",), ignore_case=True) if args.figure is not None else None
     files, empty = [], []
     for path in args.results:
         grasps = read_grasps(path, allow_empty=False)
+        if out is not None and _same_file(out, Path(path)):
+            raise InputError(out, "--out", f"is the grasp file {path} to test: the results would overwrite it")
         indices = list(range(len(grasps)))
         if args.index:
             for i in args.index:

@@ -12,6 +12,9 @@ import numpy as np
 
 from ..errors import InputError
 
+MAX_COUNT = 100000         # values per coordinate (--resolution)
+MAX_CELLS = 20_000_000     # the default budget of cells of one decomposed subgrid (cxopt grid --max-cells)
+
 
 def parse_resolution(text: str, dim: int, names: list[str]) -> list[int]:
     """``"10"`` (every coordinate) or ``"10,5,..."`` (one per coordinate) or ``"name=N,..."``
@@ -47,8 +50,8 @@ def _count(val: str) -> int:
         n = int(val)
     except ValueError:
         raise InputError("--resolution", "", f"not a whole number: {val!r}") from None
-    if n < 1 or n > 100000:
-        raise InputError("--resolution", "", f"must be between 1 and 100000, got {n}")
+    if n < 1 or n > MAX_COUNT:
+        raise InputError("--resolution", "", f"must be between 1 and {MAX_COUNT}, got {n}")
     return n
 
 

@@ -32,7 +32,7 @@ from ..sets.parts import hand_parts, joint_coords, part_joints
 from ..sets.quality import QualityAtLeast
 from ..sets.self_collision import FingerPairCollision, FingerSelfCollision
 from ..sets.singularity import NearSingularity
-from .axes import GridAxes
+from .axes import MAX_CELLS, GridAxes
 from .combine import Table, boundary_table, coords_of, join
 from .decompose import PartGrid, evaluate_part, joint_q, parts_of, pose_coords, pose_placements
 from .forecast import Forecast
@@ -114,7 +114,7 @@ def _full_grid_cells(axes: GridAxes) -> int:
     return int(np.prod([float(n) for n in axes.counts])) if axes.counts else 1
 
 
-def run_grid(instance, counts: list[int] | None = None, *, sets: str = "all", max_cells: int = 20_000_000,
+def run_grid(instance, counts: list[int] | None = None, *, sets: str = "all", max_cells: int = MAX_CELLS,
              max_combos: int = 5_000_000, axes: GridAxes | None = None, progress=None, notice=None) -> GridRun:
     """Run the grid baseline on ``instance`` with ``counts[k]`` values on CX coordinate k (or on
     the given ``axes``, e.g. with edited axis values).

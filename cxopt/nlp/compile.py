@@ -27,6 +27,7 @@ import casadi as ca
 import numpy as np
 
 from .. import paths
+from ..environment import positive_int
 from . import csplit
 from .ipopt_check import raise_for_options
 
@@ -36,7 +37,7 @@ CFLAGS = ["-O1", "-fPIC"]
 # Larger oracles are interpreted: gcc's time grows with the source (about 15 k CasADi
 # instructions per second of wall time on 2 cores, split by :mod:`cxopt.nlp.csplit`), so the
 # box and mesh programmes of the Allegro (3–9 M instructions) would take 4–10 minutes.
-JIT_MAX_INSTRUCTIONS = int(os.environ.get("CXOPT_JIT_MAX_INSTRUCTIONS", "2000000"))
+JIT_MAX_INSTRUCTIONS = positive_int("CXOPT_JIT_MAX_INSTRUCTIONS", 2000000)   # a bad value: InputError
 COMPILE_TIMEOUT = 600.0  # [s]
 # called with one line before a compilation starts (the CLI prints it on stderr); None: silent
 COMPILE_NOTICE = None

@@ -7,6 +7,7 @@ grasp's value. Each set that depends on one of the two (paper sec. IV) is tested
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -14,6 +15,11 @@ from scipy.spatial.transform import Rotation
 
 from ..errors import InputError, ResultFileError
 from ..grasp import Grasp
+from ..grid.axes import MAX_CELLS
+
+# grid points per axis of a slice: 3 or more, and its resolution² points within the grid's
+# default cell budget of one subgrid (each point tests the sets one by one: 1000² take hours)
+MIN_RESOLUTION, MAX_RESOLUTION = 3, math.isqrt(MAX_CELLS)
 
 
 @dataclass
@@ -106,6 +112,14 @@ def _kind(s) -> str | None:
     return None                                      # joint limits: the slice spans the bounds
 
 
+def check_resolution(resolution: int, source=None) -> None:
+    """InputError (``source``, ``--resolution``) unless ``resolution`` is from
+    :data:`MIN_RESOLUTION` to :data:`MAX_RESOLUTION`."""
+    if not MIN_RESOLUTION <= resolution <= MAX_RESOLUTION:
+        raise InputError(source, "--resolution", f"must be from {MIN_RESOLUTION} to {MAX_RESOLUTION} (points per "
+                                                 f"axis of a slice; at most {MAX_CELLS} in all), got {resolution}")
+
+
 def compute_slice(grasp: Grasp, coord1: str, coord2: str, resolution: int = 31, instance=None,
                   source=None) -> SliceData:
     """Test the sets on the (coord1, coord2) plane through ``grasp``."""
@@ -122,8 +136,7 @@ def compute_slice(grasp: Grasp, coord1: str, coord2: str, resolution: int = 31, 
         idx.append(space.names.index(name))
     if idx[0] == idx[1]:
         raise InputError(source, "--slice", "give two different coordinates")
-    if resolution < 3:
-        raise InputError(source, "--resolution", "must be >= 3")
+    check_resolution(resolution, source)
     x0 = grasp_point(space, grasp, source)
     k1, k2 = idx
     cs = space.coordinates
