@@ -16,7 +16,7 @@ from functools import lru_cache
 from pathlib import Path
 
 from .errors import HandError, ResultFileError
-from .grasp import Grasp
+from .grasp import Grasp, is_number
 from .hand.model import JOINT_TYPES, read_urdf_tree
 
 # [rad or m]: far above what a solver's bounds and a JSON round trip leave (Ipopt honours the
@@ -59,11 +59,13 @@ def urdf_warning(grasps: list[Grasp], indices, source) -> str:
             f"{grasps[bad[0]].hand_urdf} (a different SHA-256); that file is used")
 
 
-def check_grasp_hand(grasp: Grasp, source=None, where: str = "") -> None:
+def check_grasp_hand(grasp: Grasp, source=None, where: str = "", poses: tuple[str, ...] = ()) -> None:
     """ResultFileError (``source``, ``where`` + key) if ``grasp.frame`` is set and is not the
     root link of ``grasp.hand_urdf``, a joint of the grasp is outside its URDF limits by more
-    than :data:`JOINT_LIMIT_TOL`, or a contact names a link the URDF does not have. Joints the URDF does not limit (or does not have: the
-    callers check names) are not checked here."""
+    than :data:`JOINT_LIMIT_TOL`, or a contact names a link the URDF does not have; with
+    ``poses`` (of :data:`cxopt.grasp.POSES` but ``"grasp"``: those a replay uses), a joint of
+    the file's ``<pose>.joints`` outside its limits too (key ``<pose>.joints.<name>``). Joints
+    the URDF does not limit (or does not have: the callers check names) are not checked here."""
     urdf = Path(grasp.hand_urdf)
     if not urdf.is_file():
         raise ResultFileError(source, f"{where}hand_urdf", f"URDF not found: {urdf}")
@@ -73,15 +75,26 @@ def check_grasp_hand(grasp: Grasp, source=None, where: str = "") -> None:
         raise HandError(urdf, f"joint {other}", f"a {tree.joint_type[other]} joint: {JOINT_TYPES}")
     if grasp.frame and grasp.frame != tree.root:
         raise ResultFileError(source, f"{where}frame", f"{grasp.frame!r} is not the root link {tree.root!r} of {urdf}")
-    for name, value in grasp.joints.items():
-        if name not in tree.limits:
-            continue
-        lo, hi = tree.limits[name]
-        if not lo - JOINT_LIMIT_TOL <= value <= hi + JOINT_LIMIT_TOL:
-            unit = "m" if tree.joint_type.get(name) == "prismatic" else "rad"
-            raise ResultFileError(source, f"{where}joints.{name}",
-                                  f"{value:g} {unit} is outside the URDF limits [{lo:g}, {hi:g}] {unit}")
+    _check_limits(grasp.joints, tree, source, f"{where}joints")
+    for pose in poses:
+        values = getattr(grasp, pose).get("joints")
+        if isinstance(values, dict):
+            _check_limits(values, tree, source, f"{where}{pose}.joints")
     links = {tree.root, *tree.parent}
     for i, c in enumerate(grasp.contacts):
         if c.link not in links:
             raise ResultFileError(source, f"{where}contacts[{i}].link", f"no link {c.link!r} in {urdf}")
+
+
+def _check_limits(joints: dict, tree, source, key: str) -> None:
+    """ResultFileError (``source``, ``key.<name>``) for the first of ``joints`` (name -> value
+    [rad or m]) outside its URDF limits by more than :data:`JOINT_LIMIT_TOL` (joints without
+    limits, and values that are no numbers, are the callers' to check)."""
+    for name, value in joints.items():
+        if name not in tree.limits or not is_number(value):
+            continue
+        lo, hi = tree.limits[name]
+        if not lo - JOINT_LIMIT_TOL <= value <= hi + JOINT_LIMIT_TOL:
+            unit = "m" if tree.joint_type.get(name) == "prismatic" else "rad"
+            raise ResultFileError(source, f"{key}.{name}",
+                                  f"{value:g} {unit} is outside the URDF limits [{lo:g}, {hi:g}] {unit}")

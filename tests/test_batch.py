@@ -551,6 +551,15 @@ def test_a_run_in_which_every_task_fails_exits_1(tmp_path, monkeypatch, capsys):
      "line 2: task.index: must be >= 0, got -1"),
     ('{"task": {"instance": "i", "formulation": "f", "starts": 1, "seed": 0, "index": 0, "digest": 5}}',
      "line 2: task.digest: must be a string, got 5"),
+    ('{"task": {"instance": "i", "formulation": "f", "starts": 1, "seed": 0, "index": 0, "status": "bogus"}}',
+     "line 2: task.status: must be one of done, error, timeout, crashed, got 'bogus'"),
+    ('{"task": {"instance": "i", "formulation": "f", "starts": 1, "seed": 0, "index": 0, "wall_time": NaN}}',
+     "line 2: task.wall_time: must be a finite number >= 0 [s], got nan"),
+    ('{"task": {"instance": "i", "formulation": "f", "starts": 1, "seed": 0, "index": 0, "wall_time": -1}}',
+     "line 2: task.wall_time: must be a finite number >= 0 [s], got -1"),
+    ('{"task": {"instance": "\\ud800", "formulation": "f", "starts": 1, "seed": 0, "index": 0}}',
+     "line 2: task.instance: not valid Unicode text"),
+    pytest.param('{"a": ' + "[" * 100_000 + "]" * 100_000 + "}", "line 2: nested too deeply", id="nested"),
 ])
 def test_a_line_not_of_a_batch_lines_structure_names_the_file_and_the_line(tmp_path, capsys, line, says):
     """Resuming read such lines as done tasks (a list, a number, null) or raised TypeError (an

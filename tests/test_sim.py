@@ -710,3 +710,46 @@ def test_a_dae_collision_mesh_is_simulated_as_the_solver_reads_it(good, tmp_path
     code, out, err = run_cli("validate", write_grasps(tmp_path / "g.jsonl", [g]))
     assert code == 2 and len(err.strip().splitlines()) == 1
     assert str(urdf) in err and "link palm_link" in err and "cube.dae" in err
+
+
+def test_a_files_pregrasp_and_squeeze_joints_are_limit_checked_by_validate_and_show(tmp_path, run_cli):
+    """A pose a replay uses is held to the URDF limits as the grasp's joints are, by ``cxopt
+    validate`` (before any simulation) and ``cxopt show --pose``, naming the pose's full key."""
+    from cxopt.grasp import read_grasps
+
+    g = next(x for x in read_grasps(REPO / "results" / "physics" / "solver_paper_utah_mit_sphere.jsonl")
+             if x.pregrasp.get("joints"))
+    g.pregrasp["joints"]["index_medial"] = 50.0
+    g.squeeze["joints"]["index_medial"] = 50.0
+    path = write_grasps(tmp_path / "g.json", [g])
+    for pose, argv in (("pregrasp", ["validate", path, "--set", "approach=pregrasp"]),
+                       ("squeeze", ["validate", path, "--set", "squeeze=file"]),
+                       ("pregrasp", ["show", path, "--pose", "pregrasp", "--out", tmp_path / "p.png"]),
+                       ("squeeze", ["show", path, "--pose", "squeeze", "--out", tmp_path / "s.png"])):
+        code, out, err = run_cli(*argv)
+        assert code == 2 and out == "" and err.strip().splitlines() == [
+            f"cxopt {argv[0]}: error: {path}: {pose}.joints.index_medial: 50 rad is outside the URDF limits "
+            "[0, 1.5708] rad"]
+
+
+def test_stats_and_versus_refuse_a_grasp_tested_twice_and_another_schema(tmp_path, capsys):
+    """A validate file's records of one file test each grasp once (stats counted a second record
+    of a grasp twice, versus kept the last); its ``schema`` is cxopt validate's."""
+    from cxopt.sim import stats, versus
+
+    grasps = REPO / "results" / "physics" / "solver_paper_utah_mit_sphere.jsonl"
+    record = {"index": 0, "passed": True, "directions": {}, "penetration": 0.0}
+    doc = {"schema": "cxopt.validate/1", "files": [{"file": str(grasps), "records": [record, dict(record)]}]}
+    dup = tmp_path / "dup.json"
+    dup.write_text(json.dumps(doc))
+    one = tmp_path / "one.json"
+    one.write_text(json.dumps({**doc, "files": [{**doc["files"][0], "records": [record]}]}))
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps({**json.loads(one.read_text()), "schema": "x"}))
+    for tool, argv, bad, key in ((stats, [dup], dup, "files[0].records[1].index"),
+                                 (versus, [one, dup], dup, "files[0].records[1].index"),
+                                 (stats, [other], other, "schema"), (versus, [one, other], other, "schema")):
+        assert tool.main(list(map(str, argv))) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and f"{bad}: {key}: " in err[0]
+    assert stats.main([str(one)]) == 0 and "held 1 of 1" in capsys.readouterr().out

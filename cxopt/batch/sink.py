@@ -20,12 +20,16 @@ from pathlib import Path
 
 from ..errors import InputError, ResultFileError
 from ..grasp import append_jsonl
+from ..textfile import parse_json
+from ..values import is_finite, shown
 from .tasks import key_of, without_digest
 
 # the types of a ``task`` section's key fields (None: a line of an older version without a digest)
 _FIELD_TYPES = {"instance": (str,), "formulation": (str,), "starts": (int,), "seed": (int,),
                 "digest": (str, type(None)), "index": (int,), "status": (str,)}
 _FIELD_LOWEST = {"starts": 1, "seed": 0, "index": 0}
+# a task line's status: a solved attempt (verified or not), or a task that did not finish
+STATUSES = ("done", "error", "timeout", "crashed")
 
 
 def read_lines(path: Path, repair: bool = False) -> list[dict]:
@@ -44,9 +48,10 @@ def read_lines(path: Path, repair: bool = False) -> list[dict]:
     for n, raw in enumerate(lines, 1):
         if raw.strip():
             try:
-                line = json.loads(raw)
-            except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-                raise ResultFileError(path, f"line {n}", f"not valid JSON ({getattr(exc, 'msg', exc)})") from None
+                text = raw.decode("utf-8")
+            except UnicodeDecodeError as exc:
+                raise ResultFileError(path, f"line {n}", f"not valid JSON ({exc})") from None
+            line = parse_json(text, path, ResultFileError, f"line {n}")
             problem = line_problem(line)
             if problem:
                 raise ResultFileError(path, f"line {n}", problem)
@@ -62,8 +67,9 @@ def read_lines(path: Path, repair: bool = False) -> list[dict]:
 def line_problem(line) -> str | None:
     """What is wrong with the structure of a batch line (None if nothing): it must be a JSON
     object, and its ``task`` section, if any, an object whose key fields (those it has) are of
-    their types: ``instance``, ``formulation`` (and ``status``) strings, ``digest`` a string,
-    ``starts`` ≥ 1, ``seed`` and ``index`` ≥ 0 whole numbers."""
+    their types: ``instance``, ``formulation`` strings, ``digest`` a string, ``starts`` ≥ 1,
+    ``seed`` and ``index`` ≥ 0 whole numbers, ``status`` one of :data:`STATUSES`, ``wall_time``
+    a finite number ≥ 0 [s]."""
     if not isinstance(line, dict):
         return f"must be a JSON object, got {_kind(line)}"
     if "task" not in line:
@@ -79,7 +85,11 @@ def line_problem(line) -> str | None:
             what = "a whole number" if int in types else "a string"
             return f"task.{k}: must be {what}, got {json.dumps(v)[:60]}"
         if k in _FIELD_LOWEST and v < _FIELD_LOWEST[k]:
-            return f"task.{k}: must be >= {_FIELD_LOWEST[k]}, got {v}"
+            return f"task.{k}: must be >= {_FIELD_LOWEST[k]}, got {shown(v)}"
+    if "status" in task and task["status"] not in STATUSES:
+        return f"task.status: must be one of {', '.join(STATUSES)}, got {shown(task['status'])}"
+    if "wall_time" in task and not (is_finite(task["wall_time"]) and task["wall_time"] >= 0):
+        return f"task.wall_time: must be a finite number >= 0 [s], got {shown(task['wall_time'])}"
     return None
 
 

@@ -82,8 +82,8 @@ def run(args) -> int:
             raise InputError(args.result, "", "no grasps in the file (only batch task errors)")
     for i in indices:                   # what needs the URDF, before the first picture
         where = f"grasp {i}: " if len(grasps) > 1 else ""
-        grasps[i] = posed(grasps[i], args.pose, args.result, where)
-        check_grasp_hand(grasps[i], args.result, where)
+        grasp, grasps[i] = grasps[i], posed(grasps[i], args.pose, args.result, where)
+        check_grasp_hand(grasp, args.result, where, () if args.pose == "grasp" else (args.pose,))
     if note := urdf_warning(grasps, indices, args.result):
         print(f"cxopt show: warning: {note}", file=sys.stderr)
     if args.slice:

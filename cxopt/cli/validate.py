@@ -98,13 +98,14 @@ def run(args) -> int:
                 empty.append(InputError(path, "pregrasp", f"no grasp with a pregrasp pose to approach from "
                                                           f"({_skipped_text(skipped)})"))
                 continue
-        for i in indices:               # what needs the URDF (and the file's squeeze), before the first simulation
+        for i in indices:               # what needs the URDF (and the file's poses), before the first simulation
             where = f"grasp {i}: " if len(grasps) > 1 else ""
-            check_grasp_hand(grasps[i], path, where)
-            if params.squeeze == "file":
+            poses = ("squeeze",) * (params.squeeze == "file") + ("pregrasp",) * (params.approach == "pregrasp")
+            if "squeeze" in poses:
                 file_squeeze(grasps[i], list(grasps[i].joints), path, where)
-            if params.approach == "pregrasp":
+            if "pregrasp" in poses:
                 file_pregrasp(grasps[i], list(grasps[i].joints), path, where)
+            check_grasp_hand(grasps[i], path, where, poses)       # the poses' joints within the limits too
         if note := urdf_warning(grasps, indices, path):
             print(f"cxopt validate: warning: {note}", file=sys.stderr)
         files.append((path, grasps, indices, skipped))

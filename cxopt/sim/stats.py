@@ -12,7 +12,6 @@ its surface).
 
 from __future__ import annotations
 
-import json
 import sys
 from collections import Counter
 from dataclasses import dataclass, field
@@ -23,7 +22,8 @@ import numpy as np
 from ..cli.parser import OneLineParser, one_line_errors
 from ..errors import ResultFileError
 from ..grasp import is_number, read_grasps
-from ..textfile import read_text
+from ..textfile import parse_json, read_text, usable_path
+from ..values import shown
 
 
 @dataclass
@@ -53,14 +53,16 @@ class HoldStats:
         return qs[0][0], qs[-1][0], sum(not h for _, h in qs)
 
 
+VALIDATE_SCHEMA = "cxopt.validate/1"        # what cxopt validate --out writes
+
+
 def _validate_doc(path: Path) -> list:
-    """The ``files`` list of a validate file, each entry a dict with ``file`` (a string) and
-    ``records`` (a list); ResultFileError otherwise."""
-    text = read_text(path, ResultFileError)
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ResultFileError(path, f"line {exc.lineno}", f"not valid JSON ({exc.msg})") from None
+    """The ``files`` list of a validate file (``schema`` :data:`VALIDATE_SCHEMA`), each entry
+    a dict with ``file`` (a string) and ``records`` (a list); ResultFileError otherwise."""
+    doc = parse_json(read_text(path, ResultFileError), path, ResultFileError)
+    if isinstance(doc, dict) and doc.get("schema") != VALIDATE_SCHEMA:
+        raise ResultFileError(path, "schema", f"must be {VALIDATE_SCHEMA!r} (a cxopt validate --out file), "
+                                              f"got {shown(doc.get('schema'))}")
     files = doc.get("files") if isinstance(doc, dict) else None
     if not isinstance(files, list):
         raise ResultFileError(path, "files", "not a cxopt validate file (needs a list 'files')")
@@ -93,19 +95,32 @@ def _record(r, n_grasps: int, named: str, path: Path, where: str) -> dict:
     return r
 
 
+def records(entry: dict, n_grasps: int, path: Path, where: str) -> list[dict]:
+    """The records of one ``files`` entry (``where``: its key), each checked by :func:`_record`;
+    ResultFileError if two test the same grasp (the same ``index``)."""
+    out, seen = [], {}
+    for k, r in enumerate(entry["records"]):
+        r = _record(r, n_grasps, entry["file"], path, f"{where}.records[{k}]")
+        if r["index"] in seen:
+            raise ResultFileError(path, f"{where}.records[{k}].index", f"grasp {r['index']} is also tested by "
+                                  f"records[{seen[r['index']]}] (one record per grasp)")
+        seen[r["index"]] = k
+        out.append(r)
+    return out
+
+
 def hold_stats(validate_file: str | Path) -> HoldStats:
     """:class:`HoldStats` of a ``cxopt validate --out`` file; :class:`ResultFileError` on bad input."""
     path = Path(validate_file)
     out = HoldStats()
     for n, entry in enumerate(_validate_doc(path)):
         where = f"files[{n}]"
-        named = Path(entry["file"])
+        named = usable_path(entry["file"], ResultFileError, path, f"{where}.file")
         # as cxopt validate was given it: from where it ran, else from the validate file's folder
         grasp_file = named if named.is_absolute() or named.is_file() else path.parent / named
         grasps = read_grasps(grasp_file)       # its quality.value and max_penetration: numbers or null
         best: dict[str, tuple[float, bool]] = {}
-        for k, r in enumerate(entry["records"]):
-            r = _record(r, len(grasps), entry["file"], path, f"{where}.records[{k}]")
+        for r in records(entry, len(grasps), path, where):
             g = grasps[r["index"]]
             if g.quality.get("value") is None:
                 out.without_q += 1

@@ -17,15 +17,14 @@ from pathlib import Path
 import numpy as np
 
 from ..cli.parser import OneLineParser, one_line_errors
-from .stats import _record, _validate_doc
+from .stats import _validate_doc, records
 
 
 def _records(path: Path) -> dict[str, dict[int, dict]]:
-    """file as written -> index -> the full record (checked by :func:`cxopt.sim.stats._record`)."""
+    """file as written -> index -> the full record (checked by :func:`cxopt.sim.stats.records`)."""
     out: dict[str, dict[int, dict]] = {}
     for n, entry in enumerate(_validate_doc(path)):
-        recs = [_record(r, sys.maxsize, entry["file"], path, f"files[{n}].records[{k}]")   # any index >= 0
-                for k, r in enumerate(entry["records"])]
+        recs = records(entry, sys.maxsize, path, f"files[{n}]")   # any index >= 0, each once
         out[entry["file"]] = {r["index"]: r for r in recs}
     return out
 
