@@ -66,6 +66,7 @@ def run(args) -> int:
     from ..sim._mujoco import import_mujoco
     from ..sim.hold import file_pregrasp, file_squeeze
     from ..sim.batch import params_with, summarize, validate_grasps
+    from ..sim.stats import VALIDATE_SCHEMA
 
     params = params_with(args.overrides)
     out = check_file(args.out, "--out", (".json",)) if args.out is not None else None
@@ -123,7 +124,7 @@ def run(args) -> int:
     for path, grasps, indices, skipped in files:
         records = validate_grasps(grasps, params, Path(path), indices, progress)
         docs.append({"file": str(path), "records": records, "summary": summarize(records), "skipped": skipped})
-    doc = {"schema": "cxopt.validate/1", "params": params.to_dict(), "mujoco": import_mujoco().__version__,
+    doc = {"schema": VALIDATE_SCHEMA, "params": params.to_dict(), "mujoco": import_mujoco().__version__,
            "files": docs}
     text = json.dumps(doc, indent=1, allow_nan=False)
     if out:
