@@ -123,3 +123,27 @@ def test_a_mesh_programme_solves_with_the_mesh_options(meshy):
     primitive = build_nlp(load_instance("paper_utah_mit_sphere"), "optimal", jit=False)
     assert not primitive.reads_mesh
     assert primitive.compiled.ipopt_options["mu_strategy"] == form.ipopt["mu_strategy"]
+
+
+
+def test_compiled_mesh_programme_equals_the_interpreted_one(meshy, monkeypatch):
+    """A mesh programme with compiled functions (f, g and the derivatives, the taps' data
+    appended to p at each iterate) gives the interpreted programme's values. The compiler is
+    left out (its output is bit-identical, test_compile; this programme would take a minute of
+    gcc): the "compiled" functions are the SX ones under the compiled names."""
+    from cxopt.nlp import compile as comp
+
+    monkeypatch.setattr(comp, "_compiled_functions",
+                        lambda nlp, curvature: {fn.name(): fn for fn in comp._oracles(nlp, curvature)})
+    fast, slow = (build_nlp(meshy, "optimal", jit=j, cache=False) for j in (True, False))
+    assert fast.compiled.jit and fast.problem.sym.taps
+    f_fast, f_slow = (str(nlp.compiled.nlp["f"]) for nlp in (fast, slow))   # which f each programme calls
+    assert "nlp_f_taps" in f_slow and "nlp_f_taps" not in f_fast and "nlp_f" in f_fast
+    contacts = [("thumb_distal", 0), ("index_distal", 0)]
+    z, p = _point(slow, contacts, seed=3)
+    lam = np.random.default_rng(5).normal(0, 1, slow.layout.m)
+    for name, args in (("nlp_f", (z, p)), ("nlp_g", (z, p)), ("nlp_jac_g", (z, p)),
+                       ("nlp_hess_l", (z, p, 0.7, lam))):
+        a, b = (nlp.compiled.solver.get_function(name)(*args) for nlp in (fast, slow))
+        for u, v in zip(a if isinstance(a, (list, tuple)) else [a], b if isinstance(b, (list, tuple)) else [b]):
+            assert np.allclose(np.asarray(ca.densify(u)), np.asarray(ca.densify(v)), rtol=1e-12, atol=1e-12), name
