@@ -43,6 +43,17 @@ def test_single_grasp_is_one_object(tmp_path):
     assert np.allclose(read_grasps(path)[0].objects[0]["position"], [0.05, 0.0, 0.05])
 
 
+def _mutated_error(tmp_path, mutate, name: str = "bad.json") -> ResultFileError:
+    """The error of reading a good grasp file changed by ``mutate`` (a function of its dict)."""
+    d = _grasp("allegro_sphere_table").to_dict()
+    mutate(d)
+    p = tmp_path / name
+    p.write_text(json.dumps(d) + ("\n" if name.endswith(".jsonl") else ""))
+    with pytest.raises(ResultFileError) as err:
+        read_grasps(p)
+    return err.value
+
+
 @pytest.mark.parametrize("mutate, key", [
     (lambda d: d.pop("joints"), "joints"),
     (lambda d: d.update(schema="other"), "schema"),
@@ -87,13 +98,7 @@ def test_single_grasp_is_one_object(tmp_path):
     (lambda d: d.update(hand_urdf_sha256=7), "hand_urdf_sha256"),
 ])
 def test_bad_grasp_file(tmp_path, mutate, key):
-    d = _grasp("allegro_sphere_table").to_dict()
-    mutate(d)
-    p = tmp_path / "bad.json"
-    p.write_text(json.dumps(d))
-    with pytest.raises(ResultFileError) as err:
-        read_grasps(p)
-    assert err.value.key == key
+    assert _mutated_error(tmp_path, mutate).key == key
 
 
 def test_a_file_error_names_the_file_and_the_key(tmp_path):
@@ -290,13 +295,8 @@ BIG = 10 ** 400                         # a JSON integer beyond any float
     (lambda d: d["quality"].update(value=BIG), "quality.value"),
 ])
 def test_an_integer_too_large_for_a_float_names_its_key_not_its_digits(tmp_path, mutate, key):
-    d = _grasp("allegro_sphere_table").to_dict()
-    mutate(d)
-    p = tmp_path / "big.jsonl"
-    p.write_text(json.dumps(d) + "\n")
-    with pytest.raises(ResultFileError) as err:
-        read_grasps(p)
-    assert err.value.key == f"line 1: {key}" and "0" * 30 not in str(err.value)
+    err = _mutated_error(tmp_path, mutate, "big.jsonl")
+    assert err.key == f"line 1: {key}" and "0" * 30 not in str(err)
 
 
 @pytest.mark.parametrize("name, text, key", [
@@ -319,14 +319,9 @@ def test_a_json_file_nested_too_deeply_is_its_error(tmp_path, name, text, key):
 ])
 def test_a_lone_surrogate_is_not_text(tmp_path, mutate, key):
     """``"\\ud800"`` is valid JSON but no Unicode text (it cannot be printed or given to MuJoCo)."""
-    d = _grasp("allegro_sphere_table").to_dict()
-    mutate(d)
-    p = tmp_path / "s.json"
-    p.write_text(json.dumps(d))                 # ensure_ascii: written as the escape \ud800
-    with pytest.raises(ResultFileError) as err:
-        read_grasps(p)
-    assert err.value.key == key and "not valid Unicode text" in err.value.problem
-    str(err.value).encode()                     # the message prints (the surrogate escaped)
+    err = _mutated_error(tmp_path, mutate)      # json.dumps' ensure_ascii: written as the escape \ud800
+    assert err.key == key and "not valid Unicode text" in err.problem
+    str(err).encode()                           # the message prints (the surrogate escaped)
 
 
 @pytest.mark.parametrize("mutate, key", [
@@ -342,10 +337,5 @@ def test_a_lone_surrogate_is_not_text(tmp_path, mutate, key):
 def test_names_as_an_instances_and_paths_no_file_can_have(tmp_path, mutate, key):
     """Payload names as an instance file allows them; a path too long or with a NUL byte is
     its key's error (not ``OSError``, ``ValueError``), the NUL escaped in the message."""
-    d = _grasp("allegro_sphere_table").to_dict()
-    mutate(d)
-    p = tmp_path / "n.json"
-    p.write_text(json.dumps(d))
-    with pytest.raises(ResultFileError) as err:
-        read_grasps(p)
-    assert err.value.key == key and "\x00" not in str(err.value) and "\n" not in str(err.value)
+    err = _mutated_error(tmp_path, mutate)
+    assert err.key == key and "\x00" not in str(err) and "\n" not in str(err)
