@@ -37,9 +37,7 @@ def need(d: dict, key: str, types, source: Path, where: str):
     return value
 
 
-def is_number(x) -> bool:
-    """``x`` is a finite JSON number (not a boolean)."""
-    return is_finite(x)
+is_number = is_finite      # a finite JSON number (not a boolean): the grasp format's name for it
 
 
 def number(d: dict, key: str, source: Path, where: str, unit: str, minimum: float | None = None) -> float:
