@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from cxopt.configuration import Configuration
-from cxopt.errors import InputError
+from cxopt.errors import FormulationError, InputError
 from cxopt.instance import load_instance
 from cxopt.nlp import NLPResult, SymbolicPoint, build_nlp
 from cxopt.nlp.build import nominal_x
@@ -207,6 +207,22 @@ def test_a_failed_solve_is_retried_once_and_reported(paper_nlp):
     assert not res.success and res.status == "Maximum_Iterations_Exceeded"
     assert [p["phase"] for p in res.phases] == ["fixed (first try)", "fixed"]
     assert res.iterations == sum(p["iterations"] for p in res.phases) == 2
+
+
+def test_surrogate_maximises_sigma_at_a_fixed_configuration(paper_nlp):
+    res = paper_nlp.solve(START)
+    sur = paper_nlp.surrogate(res)
+    assert sur.success
+    assert np.allclose(sur.x, res.x, atol=1e-12)           # the configuration is what it is
+    # σ* re-maximised over the forces alone: at least the solve's σ there (same contacts)
+    assert sur.sigma[0] >= res.sigma[0] - 1e-6
+    assert sur.q1_lower_bound[0] == pytest.approx(max(sur.sigma[0], 0.0), abs=1e-3)
+
+
+def test_surrogate_needs_a_formulation_that_maximises_sigma(paper):
+    nlp = build_nlp(paper, "adequate", contacts=CONTACTS, jit=False)
+    with pytest.raises(FormulationError, match="sets.quality.*constraint"):
+        nlp.surrogate(START)
 
 
 def test_offsets_shift_distance_rows(paper_nlp):

@@ -277,7 +277,15 @@ class NLP:
         (the set rows are not enforced; the configuration is what it is). The result's
         ``q1_lower_bound`` is σ* per payload (0 when not positive), ``objective`` −σ* (plus the
         small regularisers); ``sigma`` σ* itself. Used to rank given grasps
-        (``cxopt.nlp.surrogate_study``)."""
+        (``cxopt.nlp.surrogate_study``). Only a formulation that maximises σ (``quality =
+        "objective"``) has σ in its objective; any other raises :class:`FormulationError`."""
+        if self.formulation.quality != "objective":
+            from ..errors import FormulationError
+
+            raise FormulationError(self.formulation.path or self.formulation.name, "sets.quality",
+                                   f"NLP.surrogate maximises σ, which needs quality = \"objective\" "
+                                   f"(this formulation: {self.formulation.quality!r}); build the NLP "
+                                   f"with such a formulation, e.g. \"optimal\"")
         t0 = time.perf_counter()
         active = self.contacts if contacts is None else contact_set(self.instance, contacts)
         bigger = self._variant_for(active)
