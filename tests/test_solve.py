@@ -245,15 +245,15 @@ def test_refinement_only_for_faults_of_the_sphere_sets(paper):
     deep = NS(link="index_distal", payload=0)
     assert pipe._refinable(ok, NS(kinds=[], touching=[], penetrating=[]), far)
     assert pipe._refinable(ok, NS(kinds=["quality", "penetration"], touching=[], penetrating=[deep]), far)
-    assert pipe._refinable(NS(success=False, status="Maximum_Iterations_Exceeded", contacts=held),
+    assert pipe._refinable(NS(success=False, status="Maximum_Iterations_Exceeded", contacts=held, residuals={}),
                            NS(kinds=[], touching=[], penetrating=[]), far)
-    assert not pipe._refinable(NS(success=False, status="Infeasible_Problem_Detected", contacts=held),
+    assert not pipe._refinable(NS(success=False, status="Infeasible_Problem_Detected", contacts=held, residuals={}),
                                NS(kinds=[], touching=[], penetrating=[]), far)
     # a gap whose smooth row is unmet (Ipopt stopped short of it) is no sphere-set error
     tol = paper.thresholds.contact_tolerance
     err = pipe.nlp.problem.sym.sphere_errors["index_distal"]
     for smooth, refine in ((tol + 0.9 * err, True), (tol + err + 1e-4, False), (11e-3, False)):
-        limit = NS(success=False, status="Maximum_Iterations_Exceeded",
+        limit = NS(success=False, status="Maximum_Iterations_Exceeded", residuals={},
                    contacts=[NS(link="index_distal", payload="ball", distance=smooth)])
         assert pipe._refinable(limit, NS(kinds=[], touching=[], penetrating=[]), {("index_distal", "ball"): 11.2e-3}) == refine
     assert not pipe._refinable(ok, NS(kinds=["quality"], touching=[], penetrating=[]), {("index_distal", "ball"): 0.5e-3})
@@ -264,8 +264,17 @@ def test_refinement_only_for_faults_of_the_sphere_sets(paper):
     assert pipe._refinable(ok, NS(kinds=["penetration"], touching=[], penetrating=[thumb]), {})
     assert not pipe._refinable(ok, NS(kinds=["quality", "penetration"], touching=[], penetrating=[thumb]), {})
     # Ipopt at its iteration limit at a point that passes every exact check: polished once more
-    limit = NS(success=False, status="Maximum_Iterations_Exceeded", contacts=held)
+    # (other rows may still be a little off: mesh starts converge from force_sum 0.006), but not
+    # when its σ ≥ Q_min row is unmet (by 0.02, as adequate's starts on the paper instance end)
+    from cxopt.pipeline.run import STALLED_QUALITY
+
+    limit = NS(success=False, status="Maximum_Iterations_Exceeded", contacts=held,
+               residuals={"quality": 0.5 * STALLED_QUALITY, "force_sum[ball]": 6e-3})
     assert pipe._refinable(limit, NS(kinds=[], touching=[], penetrating=[]), {})
+    short = NS(success=False, status="Maximum_Iterations_Exceeded", contacts=held,
+               residuals={"quality": 0.02, "cone": 1e-6})
+    assert not pipe._refinable(short, NS(kinds=[], touching=[], penetrating=[]), {})
+    assert pipe._refinable(short, NS(kinds=[], touching=[], penetrating=[]), far)   # a gap: refined
     assert not pipe._refinable(ok, NS(kinds=[], touching=[], penetrating=[]), {})                 # verified as it is
     assert not pipe._refinable(limit, NS(kinds=["self_collision"], touching=[], penetrating=[]), {})
     # ... but a link without one (frozen away from the ball: a constant row) is not

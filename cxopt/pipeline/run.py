@@ -16,7 +16,7 @@ exact Q then misses such a contact, one too deep penetrates, one kept at its cle
 smooth model touches) is solved again from itself with those links' distance rows shifted by
 −(exact − smooth) (:meth:`cxopt.nlp.solve.NLP.solve` ``offsets``), then verified again, at most
 ``REFINE_ROUNDS`` times; so is a solution at Ipopt's iteration limit that has no fault on exact
-geometry. A start that fails with a palm contact among its active contacts is solved once more
+geometry and meets the NLP's quality row (``adequate``'s σ ≥ Q_min) to ``STALLED_QUALITY``. A start that fails with a palm contact among its active contacts is solved once more
 without it. :class:`Pipeline` solves one start at a time (what ``cxopt batch`` distributes);
 :func:`run` loops over the starts and removes duplicates.
 """
@@ -38,6 +38,7 @@ from ..nlp.build import build_nlp
 from ..nlp.formulation import Formulation, load_formulation
 from ..sets import as_contacts, hand_parts
 from ..sets.parts import PALM
+from ..sets.quality import QualityAtLeast
 from ..sets.verify import Verifier
 from ..sim.pregrasp import PregraspChecker, pregrasp_record
 from .distinct import grasp_point, representatives
@@ -50,6 +51,10 @@ CONTACT_GAP = "active contact"   # the reason an active contact is off the exact
 # the refinement starts at the converged point: a small barrier keeps Ipopt from leaving it
 REFINE_OPTIONS = {"mu_init": 1e-5}
 REFINE_ROUNDS = 2        # exact-distance refinements per start at most
+# a point at the iteration limit without faults is solved once more only when its σ ≥ Q_min row
+# (block "quality", adequate) holds to this: unmet (by 0.005–0.06 on the paper instance, whose
+# contact pairs fall short of Q_min) the re-solves only repeat the limit (formulations/optimal.md)
+STALLED_QUALITY = 1e-4
 
 
 MAX_STARTS = 100_000       # the warm starter samples ~100 candidates a start: 10⁷ starts is all the memory
@@ -179,8 +184,9 @@ class Pipeline:
         surface (then the quality may fail too: the exact measure does not see a contact beyond
         the tolerance), links deeper in a payload than the tolerance and links that may not
         touch within the tolerance of one, each with a distance row of its own; or Ipopt ran
-        out of iterations at a point without any fault on exact geometry (solved once more from
-        there). An active contact off the exact surface must
+        out of iterations at a point without any fault on exact geometry whose quality row
+        σ ≥ Q_min, if any, holds to :data:`STALLED_QUALITY` (solved once more from there). An
+        active contact off the exact surface must
         hold its smooth row (to the tolerance plus its link's sphere-set error): a gap where
         the row itself is unmet (Ipopt stopped short of it) is no sphere-set error. The refined
         solve is verified like any other (its own Ipopt status included)."""
@@ -194,7 +200,8 @@ class Pipeline:
         deep = {(d.link, inst.payloads[d.payload].name) for d in ver.penetrating + ver.touching}
         converged = bool(res.success) or res.status == "Maximum_Iterations_Exceeded"
         allowed = ("quality", "penetration", "contact_link") if gaps else ("penetration", "contact_link")
-        stalled = res.status == "Maximum_Iterations_Exceeded" and not ver.kinds
+        stalled = (res.status == "Maximum_Iterations_Exceeded" and not ver.kinds
+                   and res.residuals.get(QualityAtLeast.name, 0.0) <= STALLED_QUALITY)
         return (converged and (bool(gaps | deep) or stalled) and all(k in allowed for k in ver.kinds)
                 and all(key in gaps or self.nlp.payload_row(*key) is not None for key in deep))
 
