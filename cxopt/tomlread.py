@@ -61,13 +61,20 @@ class Table:
         value = self._get(name, default)
         return self._check_num(name, value, positive, nonnegative)
 
-    def vec(self, name: str, length: int | None = None, default: Any = ..., *, positive=False) -> list[float]:
+    def vec(self, name: str, length: int | None = None, default: Any = ..., *, positive=False,
+            bound: float | None = None) -> list[float]:
+        """A list of numbers (``length`` of them when given; each > 0 if ``positive``, within
+        ±``bound`` [m] when given)."""
         value = self._get(name, default)
         if not isinstance(value, list):
             self.fail(name, f"must be a list of numbers, got {type(value).__name__}")
         if length is not None and len(value) != length:
             self.fail(name, f"must have {length} numbers, got {len(value)}")
-        return [self._check_num(f"{name}[{i}]", v, positive, False) for i, v in enumerate(value)]
+        out = [self._check_num(f"{name}[{i}]", v, positive, False) for i, v in enumerate(value)]
+        for i, v in enumerate(out):
+            if bound is not None and abs(v) > bound:
+                self.fail(f"{name}[{i}]", f"must be within ±{bound:g} m (no hand reaches farther), got {v:g}")
+        return out
 
     def str_list(self, name: str, default: Any = ...) -> list[str]:
         value = self._get(name, default)

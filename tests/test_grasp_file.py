@@ -339,3 +339,19 @@ def test_names_as_an_instances_and_paths_no_file_can_have(tmp_path, mutate, key)
     its key's error (not ``OSError``, ``ValueError``), the NUL escaped in the message."""
     err = _mutated_error(tmp_path, mutate)
     assert err.key == key and "\x00" not in str(err) and "\n" not in str(err)
+
+
+@pytest.mark.parametrize("mutate, key", [
+    (lambda d: d["objects"][0].update(position=[1e20, 0.0, 0.05]), "objects[0].position"),
+    (lambda d: d["objects"][0].update(position=[0.0, -101.0, 0.0]), "objects[0].position"),
+    (lambda d: d["obstacles"][0].update(offset=1e6), "obstacles[0].offset"),
+    (lambda d: d["objects"][0].update(shape="polytope", size=[0.0], vertices=[[0, 0, 0], [1e9, 0, 0], [0, 1, 0], [0, 0, 1]]),
+     "objects[0].vertices"),
+])
+def test_coordinates_beyond_any_hand_are_refused(tmp_path, mutate, key):
+    """A payload 1e20 m away "held" in the hold test (a double there moves by nothing): positions,
+    a plane's offset and vertices beyond ±MAX_LENGTH are the key's error."""
+    from cxopt.values import MAX_LENGTH
+
+    err = _mutated_error(tmp_path, mutate)
+    assert err.key == key and f"±{MAX_LENGTH:g} m" in err.problem

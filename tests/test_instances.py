@@ -110,6 +110,11 @@ def test_base_is_valid(write_toml):
     (lambda s: s + PLANE + 'name = "ball"\n', "obstacles[0].name"),
     (lambda s: s + PLANE + 'name = "wall"\n' + PLANE + 'name = "wall"\n', "obstacles[1].name"),
     (lambda s: s + PLANE + 'name = ""\n', "obstacles[0].name"),
+    # coordinates beyond any hand (MAX_LENGTH): a payload at 1e20 m "held" in the hold test
+    (lambda s: s.replace("position = [0.06, 0.0, 0.07]", "position = [1e20, 0.0, 0.07]"), "payloads[0].position[0]"),
+    (lambda s: s + 'free = ["z"]\nposition_lower = [0, 0, -1000]\nposition_upper = [0, 0, 0.1]\n',
+     "payloads[0].position_lower[2]"),
+    (lambda s: s + '[[obstacles]]\nshape = "sphere"\nradius = 0.01\nposition = [0, 500, 0]\n', "obstacles[0].position[1]"),
 ])
 def test_instance_errors_name_the_key(write_toml, edit, key):
     path = write_toml(edit(BASE))
