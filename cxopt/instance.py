@@ -270,10 +270,17 @@ def _shape(t: Table, path: Path, kind: str):
         params["file"] = str(f.resolve())   # absolute: make_shape
         # would resolve a relative one against the instance's folder once more
     try:
-        return make_shape(kind, params, str(path))
+        shape = make_shape(kind, params, str(path))
     except GeometryError as exc:
         key = exc.key.split(".")[-1] if exc.key else "shape"
         raise InstanceError(path, t.key(key), exc.problem) from None
+    # as a grasp file's (cxopt.grasp_fields): what cxopt writes, cxopt must read back
+    if kind == "plane" and abs(shape.offset) > MAX_LENGTH:
+        t.fail("offset", f"must be within ±{MAX_LENGTH:g} m (no hand reaches farther), got {shape.offset:g} (normal of norm 1)")
+    if kind == "polytope" and np.abs(shape.vertices).max() > MAX_LENGTH:
+        t.fail("vertices" if "vertices" in params else "b",
+               f"must be within ±{MAX_LENGTH:g} m of the payload's origin, got a vertex at {np.abs(shape.vertices).max():g}")
+    return shape
 
 
 def _orientation(t: Table) -> np.ndarray:

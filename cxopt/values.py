@@ -14,10 +14,10 @@ import math
 import unicodedata
 
 SHOWN_DIGITS = 20          # an integer of more digits is shown by its count of digits
-# [m] the largest coordinate of a position in an instance or a grasp file (in the hand's frame or
-# a payload's; in a grasp file also a plane's offset and a polytope's vertices): no hand reaches
-# that far, and the hold test's millimetre displacements must stay resolvable (at 1e20 m a
-# double moves by nothing: a payload there "held")
+# [m] the largest coordinate of a position, a plane's offset or a polytope's vertex in an instance
+# or a grasp file (in the hand's frame or a payload's): no hand reaches that far, and the hold
+# test's millimetre displacements must stay resolvable (at 1e20 m a double moves by nothing: a
+# payload there "held")
 MAX_LENGTH = 100.0
 
 

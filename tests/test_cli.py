@@ -394,7 +394,8 @@ def test_solve_says_what_check_says_before_solving(tmp_path, capsys):
     (["show", "g.jsonl"], "cxopt show: error: the following arguments are required: --out"),
     (["trace"], "cxopt: error: argument COMMAND: invalid choice: 'trace'"),
     (["--bogus"], "cxopt: error: unrecognized arguments: --bogus"),
-    (["solve", "--bogus"], "error: unrecognized arguments: --bogus"),
+    (["solve", "--bogus"], "cxopt solve: error: unrecognized arguments: --bogus (see cxopt solve --help)"),
+    (["grid", "paper_utah_mit_sphere", "--bogus", "x"], "cxopt grid: error: unrecognized arguments: --bogus x"),
     (["batch", "paper_utah_mit_sphere", "--starts", "2"], "cxopt batch: error: the following arguments are "
                                                           "required: --out/-o"),
     (["grid", "paper_utah_mit_sphere", "--sets"], "cxopt grid: error: argument --sets: expected one argument"),
@@ -422,3 +423,17 @@ def test_solve_starts_has_the_batch_bound(capsys):
     assert main(["solve", "--starts", "100001"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["cxopt solve: error: --starts: must be at most 100000, got 100001"]
+
+
+def test_a_tools_help_describes_it_with_its_docstrings_whole_first_paragraph():
+    """``python -m cxopt.…`` tools: the first paragraph joined, Sphinx roles and literals unwrapped
+    (the docstring's first line alone stopped mid-sentence)."""
+    from cxopt.cli.parser import doc_summary
+
+    doc = """Two ``cxopt validate --out`` files side by side (e.g. started at the grasp
+    and approached from it; :func:`~cxopt.sim.versus.main`).
+
+    More text."""
+    assert doc_summary(doc) == ("Two cxopt validate --out files side by side (e.g. started at the grasp "
+                                "and approached from it; cxopt.sim.versus.main).")
+    assert doc_summary(None) == ""

@@ -115,6 +115,9 @@ def test_base_is_valid(write_toml):
     (lambda s: s + 'free = ["z"]\nposition_lower = [0, 0, -1000]\nposition_upper = [0, 0, 0.1]\n',
      "payloads[0].position_lower[2]"),
     (lambda s: s + '[[obstacles]]\nshape = "sphere"\nradius = 0.01\nposition = [0, 500, 0]\n', "obstacles[0].position[1]"),
+    (lambda s: s + '[[obstacles]]\nshape = "plane"\nnormal = [0, 0, 1]\noffset = -1e20\n', "obstacles[0].offset"),
+    (lambda s: s.replace('shape = "sphere"\nradius = 0.03', 'shape = "polytope"\n'
+                         'vertices = [[0, 0, 0], [1e9, 0, 0], [0, 0.03, 0], [0, 0, 0.03]]'), "payloads[0].vertices"),
 ])
 def test_instance_errors_name_the_key(write_toml, edit, key):
     path = write_toml(edit(BASE))

@@ -120,7 +120,7 @@ def test_show_draws_the_pregrasp_and_squeeze_poses(tmp_path, run_cli):
     for pose in ("grasp", "pregrasp", "squeeze"):
         code, out, _ = run_cli("show", path, "--pose", pose, "--renderer", "matplotlib", "--view", 30, 20,
                                "--out", tmp_path / f"{pose}.png")
-        assert code == 0 and (pose == "grasp" or f"at their {pose} poses" in out)
+        assert code == 0 and (pose == "grasp" or f"(1 grasp at its {pose} pose," in out)
         sizes[pose] = (tmp_path / f"{pose}.png").read_bytes()
     assert sizes["pregrasp"] != sizes["grasp"]
     closed = copy.deepcopy(g)

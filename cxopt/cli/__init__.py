@@ -25,10 +25,12 @@ def build_parser() -> argparse.ArgumentParser:
         prog="cxopt", description="Grasp synthesis for multi-fingered hands in the CX-space.")
     parser.add_argument("--version", action="version", version=f"cxopt {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    parser.subcommand_parsers = {}          # name -> its parser (whose error line names it)
     for name in SUBCOMMANDS:
         module = importlib.import_module(f".{name}", __name__)
         p = module.register(sub)
         p.set_defaults(run=module.run)
+        parser.subcommand_parsers[name] = p
     return parser
 
 
@@ -41,7 +43,10 @@ def main(argv: list[str] | None = None) -> int:
     except CxoptError as exc:               # read at import: a bad CXOPT_* environment variable
         print(f"cxopt: error: {exc}", file=sys.stderr)
         return getattr(exc, "exit_code", 1)
-    args = parser.parse_args(argv)
+    args, extra = parser.parse_known_args(argv)
+    if extra:                               # an unknown flag: the subcommand's one line, not cxopt's
+        where = parser.subcommand_parsers.get(getattr(args, "command", None), parser)
+        where.error(f"unrecognized arguments: {' '.join(extra)}")
     if not getattr(args, "run", None):
         parser.print_help()
         return 0

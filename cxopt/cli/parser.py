@@ -10,6 +10,7 @@ lines do. Its subparsers (``add_subparsers``) are of the same class, so one pars
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from collections.abc import Callable
 
@@ -20,6 +21,14 @@ class OneLineParser(argparse.ArgumentParser):
     def error(self, message: str):
         line = " ".join(str(message).split())          # argparse wraps some messages over lines
         self.exit(2, f"{self.prog}: error: {line} (see {self.prog} --help)\n")
+
+
+def doc_summary(doc: str | None) -> str:
+    """The first paragraph of a docstring on one line: a ``--help`` description that does not
+    stop mid-sentence where the docstring's first line wraps."""
+    first = (doc or "").strip().split("\n\n")[0]
+    first = re.sub(r":\w+:`~?([^`]*)`", r"\1", first).replace("``", "")     # Sphinx roles and literals
+    return " ".join(first.split())
 
 
 def os_error_line(exc: OSError) -> str:

@@ -99,6 +99,7 @@ def run(args) -> int:
     with writing(args.out, "--out"):
         used = grasp_picture(grasps, indices, args.out, args.renderer, tuple(args.view) if args.view else None,
                              source=Path(args.result), pose="" if args.pose == "grasp" else args.pose)
-    pose = "" if args.pose == "grasp" else f" at their {args.pose} poses"
+    many = len(indices) > 1
+    pose = "" if args.pose == "grasp" else f" at {'their' if many else 'its'} {args.pose} pose{'s' if many else ''}"
     print(f"wrote {args.out} ({len(indices)} grasp{'s' if len(indices) > 1 else ''}{pose}, {used} renderer)")
     return 0

@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 from .report import machine_note
-from ..cli.parser import OneLineParser
+from ..cli.parser import OneLineParser, doc_summary
 
 DEFAULT_RESOLUTIONS = (10, 15, 20, 30, 45, 60, 90)   # N = 90: ~12 s on 2 shared cores
 
@@ -158,7 +158,7 @@ def summary(rows: list[dict]) -> str:
 
 
 def main(argv=None) -> int:
-    p = OneLineParser(prog="python -m cxopt.compare.resolution", description=__doc__.splitlines()[0])
+    p = OneLineParser(prog="python -m cxopt.compare.resolution", description=doc_summary(__doc__))
     p.add_argument("--instance", default="paper_utah_mit_sphere")
     p.add_argument("--resolutions", default=",".join(map(str, DEFAULT_RESOLUTIONS)))
     p.add_argument("--starts", type=int, default=16)

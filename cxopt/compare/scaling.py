@@ -19,7 +19,7 @@ from pathlib import Path
 from .report import markdown_table
 from .trials import GRACE, grid_trial, prepare_trial, run_trial, solver_trial
 from .variants import all_variants
-from ..cli.parser import OneLineParser
+from ..cli.parser import OneLineParser, doc_summary
 
 PREPARE_BUDGET = 900.0   # [s] for the one-off NLP compile of a variant
 
@@ -144,7 +144,7 @@ alone, at several resolutions and with its memory: `results/grid_scaling.md`.
 
 
 def main(argv=None) -> int:
-    p = OneLineParser(prog="python -m cxopt.compare.scaling", description=__doc__.splitlines()[0])
+    p = OneLineParser(prog="python -m cxopt.compare.scaling", description=doc_summary(__doc__))
     p.add_argument("--budget", type=float, default=60.0, help="seconds per trial (default 60)")
     p.add_argument("--resolution", default="10", help="grid resolutions, comma-separated (default 10)")
     p.add_argument("--starts", type=int, default=32, help="solver warm starts (default 32)")

@@ -19,14 +19,14 @@ from ..instance import load_instance
 from .report import machine_note
 from .run import compare, write_comparison
 from .variants import all_variants
-from ..cli.parser import OneLineParser
+from ..cli.parser import OneLineParser, doc_summary
 
 CASES = (("paper_utah_mit_sphere", "10"), ("scaling_utah_mit_06d", "10"), ("scaling_utah_mit_08d", "6"),
          ("scaling_parametric_06d", "10"))
 
 
 def main(argv=None) -> int:
-    p = OneLineParser(prog="python -m cxopt.compare.study", description=__doc__.splitlines()[0])
+    p = OneLineParser(prog="python -m cxopt.compare.study", description=doc_summary(__doc__))
     p.add_argument("--starts", type=int, default=16)
     p.add_argument("--top", type=int, default=10)
     p.add_argument("--out", default="results/compare.md")

@@ -21,7 +21,7 @@ from ..grasp import write_grasps
 from ..instance import load_instance
 from ..nlp.formulation import load_formulation
 from .run import run
-from ..cli.parser import OneLineParser
+from ..cli.parser import OneLineParser, doc_summary
 
 DEFAULT = ["paper_utah_mit_sphere", "utah_mit_sphere", "utah_mit_box", "allegro_sphere", "allegro_box",
            "allegro_cylinder", "allegro_mesh", "allegro_sphere_table", "allegro_two_spheres"]
@@ -76,7 +76,7 @@ def to_markdown(rows: list[dict], command: str) -> str:
 
 
 def main(argv=None) -> int:
-    p = OneLineParser(prog="python -m cxopt.pipeline.bench", description=__doc__.splitlines()[0])
+    p = OneLineParser(prog="python -m cxopt.pipeline.bench", description=doc_summary(__doc__))
     p.add_argument("instances", nargs="*", default=DEFAULT)
     p.add_argument("--starts", type=int, default=8)
     p.add_argument("--seed", type=int, default=0)

@@ -24,7 +24,7 @@ import numpy as np
 from ..errors import GeometryError, InputError
 from ..paths import cache_dir
 from .bench import bench, to_markdown
-from ..cli.parser import OneLineParser
+from ..cli.parser import OneLineParser, doc_summary
 
 INSTANCE = """name = {instance}
 description = {description}
@@ -76,7 +76,7 @@ def ycb_instance(obj: Path, out_dir: Path) -> Path:
 
 
 def main(argv=None) -> int:
-    p = OneLineParser(prog="python -m cxopt.pipeline.ycb", description=__doc__.splitlines()[0])
+    p = OneLineParser(prog="python -m cxopt.pipeline.ycb", description=doc_summary(__doc__))
     p.add_argument("objects", nargs="*", help="object names (file stems); default: every .obj in --dir")
     p.add_argument("--dir", default="../shared/objects/ycb")
     p.add_argument("--starts", type=int, default=4)

@@ -321,9 +321,9 @@ def main(argv=None) -> int:
     """Per grasp file, and over all: for how many verified grasps the pregrasp is found,
     computed again from the file's joints and contacts (its instance loaded by name), at which
     retreat, how many with a wrist move, why not for the others (:func:`reason_kind`), and the median time a grasp."""
-    from ..cli.parser import OneLineParser, one_line_errors
+    from ..cli.parser import doc_summary, one_line_errors, OneLineParser
 
-    p = OneLineParser(prog="python -m cxopt.sim.pregrasp", description=main.__doc__.split("\n")[0])
+    p = OneLineParser(prog="python -m cxopt.sim.pregrasp", description=doc_summary(main.__doc__))
     p.add_argument("files", nargs="+")
     p.add_argument("--instances", metavar="DIR", help="look for <instance>.toml here first (e.g. the YCB "
                                                        "instances in the cxopt cache)")

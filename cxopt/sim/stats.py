@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..cli.parser import OneLineParser, one_line_errors
+from ..cli.parser import one_line_errors, OneLineParser, doc_summary
 from ..errors import ResultFileError
 from ..grasp import is_number, read_grasps
 from ..textfile import parse_json, read_text, usable_path
@@ -161,7 +161,7 @@ def format_stats(s: HoldStats) -> str:
 
 
 def main(argv=None) -> int:
-    p = OneLineParser(prog="python -m cxopt.sim.stats", description=__doc__.splitlines()[0])
+    p = OneLineParser(prog="python -m cxopt.sim.stats", description=doc_summary(__doc__))
     p.add_argument("file", help="a cxopt validate --out file (.json)")
     a = p.parse_args(argv)
     return one_line_errors(p.prog, lambda: print(format_stats(hold_stats(a.file))) or 0)

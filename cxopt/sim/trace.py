@@ -21,7 +21,7 @@ from ..errors import CxoptError
 from ..grasp import Grasp, read_grasps
 from .hold import push, settle
 from .params import DIRECTIONS, HoldParams
-from ..cli.parser import OneLineParser
+from ..cli.parser import OneLineParser, doc_summary
 
 
 @dataclass
@@ -98,7 +98,7 @@ def format_trace(trace: Trace) -> str:
 
 
 def main(argv=None) -> int:
-    p = OneLineParser(prog="python -m cxopt.sim.trace", description=__doc__.splitlines()[0])
+    p = OneLineParser(prog="python -m cxopt.sim.trace", description=doc_summary(__doc__))
     p.add_argument("file", help="a grasp file (.json / .jsonl)")
     p.add_argument("--index", type=int, default=0, help="which grasp of the file (0-based)")
     p.add_argument("--direction", choices=list(DIRECTIONS), default="+x",

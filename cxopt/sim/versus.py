@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..cli.parser import OneLineParser, one_line_errors
+from ..cli.parser import one_line_errors, OneLineParser, doc_summary
 from .stats import _validate_doc, records
 
 
@@ -65,7 +65,7 @@ def versus(a: str | Path, b: str | Path) -> list[str]:
 
 
 def main(argv=None) -> int:
-    p = OneLineParser(prog="python -m cxopt.sim.versus", description=__doc__.splitlines()[0])
+    p = OneLineParser(prog="python -m cxopt.sim.versus", description=doc_summary(__doc__))
     p.add_argument("a", help="a cxopt validate --out file")
     p.add_argument("b", help="another, of the same grasp files")
     args = p.parse_args(argv)
