@@ -14,7 +14,7 @@ import numpy as np
 
 from .errors import ResultFileError
 from .textfile import usable_path
-from .values import MAX_LENGTH, is_finite, shown, solid_name_problem
+from .values import is_finite, reach_problem, shown, solid_name_problem
 
 # a quaternion read is normalised if its norm is within this of 1 (values rounded to 3-4
 # decimals by hand or another tool), else rejected: a zero or garbled quaternion is no rotation
@@ -52,13 +52,14 @@ def number(d: dict, key: str, source: Path, where: str, unit: str, minimum: floa
     return float(value)
 
 
-def vector(d: dict, key: str, n: int, source: Path, where: str, bound: float | None = None) -> list[float]:
-    """``d[key]`` as ``n`` finite floats (each within ±``bound`` [m] when given)."""
+def vector(d: dict, key: str, n: int, source: Path, where: str, reach: bool = False) -> list[float]:
+    """``d[key]`` as ``n`` finite floats (each a coordinate within
+    :data:`~cxopt.values.MAX_LENGTH` [m] if ``reach``)."""
     v = need(d, key, list, source, where)
     if len(v) != n or not all(is_number(x) for x in v):
         raise ResultFileError(source, f"{where}{key}", f"must be {n} finite numbers")
-    if bound is not None and any(abs(x) > bound for x in v):
-        raise ResultFileError(source, f"{where}{key}", f"must be within ±{bound:g} m (no hand reaches farther), got {shown(v)}")
+    if reach and (problem := reach_problem(max(map(abs, v)))):
+        raise ResultFileError(source, f"{where}{key}", problem)
     return [float(x) for x in v]
 
 
@@ -214,8 +215,8 @@ def vertices(obj: dict, source, w: str) -> np.ndarray:
             isinstance(p, list) and len(p) == 3 and all(is_number(x) for x in p) for p in V):
         raise ResultFileError(source, f"{w}vertices", "a polytope needs at least 4 vertices [[x, y, z], ...] [m]")
     V = np.asarray(V, dtype=float)
-    if np.abs(V).max() > MAX_LENGTH:
-        raise ResultFileError(source, f"{w}vertices", f"must be within ±{MAX_LENGTH:g} m of the payload's origin, got {np.abs(V).max():g}")
+    if problem := reach_problem(np.abs(V).max(), " of the payload's origin"):
+        raise ResultFileError(source, f"{w}vertices", problem)
     if np.linalg.matrix_rank(V - V.mean(axis=0), tol=1e-9) < 3:
         raise ResultFileError(source, f"{w}vertices", "the polytope's vertices are flat (no volume)")
     return V
@@ -245,13 +246,13 @@ def solid(obj: Any, source: Path, w: str, shapes: tuple[str, ...]) -> dict:
     if shape == "plane":          # a plane is its normal and offset; its size ([]) may be left out
         if not any(vector(obj, "normal", 3, source, w)):
             raise ResultFileError(source, f"{w}normal", "must not be zero")
-        if abs(number(obj, "offset", source, w, "m")) > MAX_LENGTH:
-            raise ResultFileError(source, f"{w}offset", f"must be within ±{MAX_LENGTH:g} m (no hand reaches farther), got {obj['offset']:g}")
+        if problem := reach_problem(number(obj, "offset", source, w, "m")):
+            raise ResultFileError(source, f"{w}offset", problem)
         if "size" in obj:
             need(obj, "size", list, source, w)
     else:
         solid_fields(obj, source, w, with_mass=shapes is SHAPES)
-    vector(obj, "position", 3, source, w, bound=MAX_LENGTH)
+    vector(obj, "position", 3, source, w, reach=True)
     quaternion = unit_quaternion(obj, source, w)
     obj = dict(obj, quaternion=quaternion)
     if shape == "plane":

@@ -22,7 +22,7 @@ from .hand.model import HandModel
 from .paths import instances_dir
 from .textfile import usable_path
 from .tomlread import Table, load_toml
-from .values import MAX_LENGTH, name_problem, solid_name_problem
+from .values import name_problem, reach_problem, solid_name_problem
 
 POSE_COMPONENTS = ("x", "y", "z", "rotation")
 QUALITY_MEASURES = ("q1", "q1_forces")
@@ -275,11 +275,10 @@ def _shape(t: Table, path: Path, kind: str):
         key = exc.key.split(".")[-1] if exc.key else "shape"
         raise InstanceError(path, t.key(key), exc.problem) from None
     # as a grasp file's (cxopt.grasp_fields): what cxopt writes, cxopt must read back
-    if kind == "plane" and abs(shape.offset) > MAX_LENGTH:
-        t.fail("offset", f"must be within ±{MAX_LENGTH:g} m (no hand reaches farther), got {shape.offset:g} (normal of norm 1)")
-    if kind == "polytope" and np.abs(shape.vertices).max() > MAX_LENGTH:
-        t.fail("vertices" if "vertices" in params else "b",
-               f"must be within ±{MAX_LENGTH:g} m of the payload's origin, got a vertex at {np.abs(shape.vertices).max():g}")
+    if kind == "plane" and (problem := reach_problem(shape.offset)):
+        t.fail("offset", problem + " (the normal scaled to norm 1)")
+    if kind == "polytope" and (problem := reach_problem(np.abs(shape.vertices).max(), " of the payload's origin")):
+        t.fail("vertices" if "vertices" in params else "b", problem)
     return shape
 
 
@@ -309,13 +308,13 @@ def _read_payload(t: Table, path: Path, index: int) -> Payload:
     if kind == "sphere" and "rotation" in free:
         t.fail("free", "a sphere's orientation never matters: free only x, y, z")
     free_pos = tuple(c in free for c in "xyz")
-    position = np.array(t.vec("position", 3, bound=MAX_LENGTH))
+    position = np.array(t.vec("position", 3, reach=True))
     if not any(free_pos):
         for k in ("position_lower", "position_upper"):
             if t.has(k):
                 t.fail(k, "no position component is free (free has none of x, y, z): drop it or free one")
-    lower = np.array(t.vec("position_lower", 3, bound=MAX_LENGTH)) if any(free_pos) else position.copy()
-    upper = np.array(t.vec("position_upper", 3, bound=MAX_LENGTH)) if any(free_pos) else position.copy()
+    lower = np.array(t.vec("position_lower", 3, reach=True)) if any(free_pos) else position.copy()
+    upper = np.array(t.vec("position_upper", 3, reach=True)) if any(free_pos) else position.copy()
     for i, c in enumerate("xyz"):
         if lower[i] > upper[i]:                  # a frozen component's bounds too: a typo either way
             t.fail("position_lower", f"{c}: lower {lower[i]} > upper {upper[i]}")
@@ -341,7 +340,7 @@ def _read_obstacle(t: Table, path: Path, payload_names: list[str], index: int) -
     frame = t.str("frame", payload_names[0])
     if frame != "hand" and frame not in payload_names:
         t.fail("frame", f"must be 'hand' or a payload name ({', '.join(payload_names)}), got {frame!r}")
-    pose = Pose(np.array(t.vec("position", 3, [0.0, 0.0, 0.0], bound=MAX_LENGTH)), _orientation(t))
+    pose = Pose(np.array(t.vec("position", 3, [0.0, 0.0, 0.0], reach=True)), _orientation(t))
     name = t.str("name", f"obstacle{index}")
     if problem := solid_name_problem(name, payload=False):
         t.fail("name", problem)

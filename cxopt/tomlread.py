@@ -8,7 +8,7 @@ from typing import Any
 
 from .errors import InputError
 from .textfile import read_text
-from .values import is_finite, shown
+from .values import is_finite, reach_problem, shown
 
 
 def load_toml(path: Path, error: type[InputError]) -> dict:
@@ -62,9 +62,9 @@ class Table:
         return self._check_num(name, value, positive, nonnegative)
 
     def vec(self, name: str, length: int | None = None, default: Any = ..., *, positive=False,
-            bound: float | None = None) -> list[float]:
-        """A list of numbers (``length`` of them when given; each > 0 if ``positive``, within
-        ±``bound`` [m] when given)."""
+            reach: bool = False) -> list[float]:
+        """A list of numbers (``length`` of them when given; each > 0 if ``positive``; each a
+        coordinate within :data:`~cxopt.values.MAX_LENGTH` [m] if ``reach``)."""
         value = self._get(name, default)
         if not isinstance(value, list):
             self.fail(name, f"must be a list of numbers, got {type(value).__name__}")
@@ -72,8 +72,8 @@ class Table:
             self.fail(name, f"must have {length} numbers, got {len(value)}")
         out = [self._check_num(f"{name}[{i}]", v, positive, False) for i, v in enumerate(value)]
         for i, v in enumerate(out):
-            if bound is not None and abs(v) > bound:
-                self.fail(f"{name}[{i}]", f"must be within ±{bound:g} m (no hand reaches farther), got {v:g}")
+            if reach and (problem := reach_problem(v)):
+                self.fail(f"{name}[{i}]", problem)
         return out
 
     def str_list(self, name: str, default: Any = ...) -> list[str]:

@@ -21,6 +21,14 @@ SHOWN_DIGITS = 20          # an integer of more digits is shown by its count of 
 MAX_LENGTH = 100.0
 
 
+def reach_problem(coordinate: float, origin: str = "") -> str | None:
+    """Why a coordinate [m] cannot be (None if it can): beyond ±:data:`MAX_LENGTH` (of the
+    hand's frame, or of ``origin``, e.g. " of the payload's origin")."""
+    if abs(coordinate) <= MAX_LENGTH:
+        return None
+    return f"must be within ±{MAX_LENGTH:g} m{origin} (no hand reaches farther), got {coordinate:g}"
+
+
 def is_finite(x) -> bool:
     """``x`` is a number (an int or a float, not a bool) that a float holds finitely."""
     if isinstance(x, bool) or not isinstance(x, (int, float)):

@@ -65,8 +65,8 @@ contact (grid: each active finger; solver: its active contacts) from the payload
 (`cxopt/compare/metrics.py`). *Exact set-membership tests*: every exact test of a CX-space set
 (`cxopt/compare/counting.py`); the solver's include the self-collision tests of the pregrasp
 search along each verified grasp's opening path (since 2026-12-23), and it also evaluates every
-set's smooth form once per NLP iteration. Wall times include the solver's NLP build and warm starts (the build loads the
-NLP's compiled C from the disk cache; a first-ever run adds the one-off compile, 4–40 s for
+set's smooth form once per NLP iteration. Wall times include the solver's NLP build and warm
+starts (the build loads the NLP's compiled C from the disk cache; a first-ever run adds the one-off compile, 4–40 s for
 these instances). The grid's high Q at resolution 10 comes from penetration: on the paper's
 instance, at finer resolutions its best Q falls below the solver's (`results/grid_resolution.md`).
 

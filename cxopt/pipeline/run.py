@@ -16,8 +16,8 @@ exact Q then misses such a contact, one too deep penetrates, one kept at its cle
 smooth model touches) is solved again from itself with those links' distance rows shifted by
 −(exact − smooth) (:meth:`cxopt.nlp.solve.NLP.solve` ``offsets``), then verified again, at most
 ``REFINE_ROUNDS`` times; so is a solution at Ipopt's iteration limit that has no fault on exact
-geometry and meets the NLP's quality row (``adequate``'s σ ≥ Q_min) to ``STALLED_QUALITY``. A start that fails with a palm contact among its active contacts is solved once more
-without it. :class:`Pipeline` solves one start at a time (what ``cxopt batch`` distributes);
+geometry and meets the NLP's quality row (``adequate``'s σ ≥ Q_min) to ``STALLED_QUALITY``. A
+start that fails with a palm contact among its active contacts is solved once more without it. :class:`Pipeline` solves one start at a time (what ``cxopt batch`` distributes);
 :func:`run` loops over the starts and removes duplicates.
 """
 
