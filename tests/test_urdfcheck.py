@@ -245,3 +245,14 @@ def test_what_exporters_write_and_urdfdom_ignores_loads(tmp_path):
     text = text.replace("</robot>", '<joint name="tipj" type="fixed"><parent link="dist"/><child link="tip"/>'
                                     '<axis xyz="0 0 0"/></joint><link name="tip"/></robot>')
     assert _hand(tmp_path, text).joint_names == ["j1", "j2"]
+
+
+def test_a_urdf_of_more_links_than_any_hand_is_one_hand_error(tmp_path):
+    """A 3000-link chain ran out of memory building its models (MemoryError, a traceback)."""
+    from cxopt.hand.urdfcheck import MAX_LINKS
+
+    links = "".join(f'<link name="l{i}"/>' for i in range(MAX_LINKS + 1))
+    urdf = tmp_path / "big.urdf"
+    with pytest.raises(HandError) as err:
+        check_urdf_xml(urdf, ET.fromstring(f'<robot name="big">{links}</robot>'))
+    assert err.value.key == "link" and f"{MAX_LINKS + 1} links" in err.value.problem

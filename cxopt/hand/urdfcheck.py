@@ -163,6 +163,12 @@ def _unique_name(urdf: Path, el: ET.Element, seen: set[str]) -> str:
     return name
 
 
+# the most links a hand's URDF may have (the shipped Allegro and Utah-MIT URDFs have 21): the checks'
+# and models' memory grows with about the square of the count (`cxopt check` of a 100-link chain
+# 0.24 GB, 200 links 0.69 GB; 500 links ran out of 8 GB, 3000 raised MemoryError)
+MAX_LINKS = 200
+
+
 def check_urdf_xml(urdf: Path, robot: ET.Element, mesh_dirs: Sequence[str | Path] | None = None) -> None:
     """Raise :class:`HandError` naming ``urdf``, the element and the problem for what urdfdom
     would reject (or silently drop) in the parsed ``robot`` element: missing or duplicate names,
@@ -176,6 +182,10 @@ def check_urdf_xml(urdf: Path, robot: ET.Element, mesh_dirs: Sequence[str | Path
         raise HandError(urdf, "", f"the root element is <{robot.tag}>, not <robot>")
     if not robot.get("name"):
         raise HandError(urdf, "robot", "needs a name attribute")
+    count = len(robot.findall("link"))
+    if count > MAX_LINKS:
+        raise HandError(urdf, "link", f"{count} links: cxopt takes hands of up to {MAX_LINKS} (its models' memory "
+                                      "grows with about the square of the count: ~0.7 GB at 200)")
     links: set[str] = set()
     for el in robot.findall("link"):
         name = _unique_name(urdf, el, links)
