@@ -70,9 +70,10 @@ class Table:
             self.fail(name, f"must be a list of numbers, got {type(value).__name__}")
         if length is not None and len(value) != length:
             self.fail(name, f"must have {length} numbers, got {len(value)}")
-        out = [self._check_num(f"{name}[{i}]", v, positive, False) for i, v in enumerate(value)]
-        for i, v in enumerate(out):
-            if reach and (problem := reach_problem(v)):
+        out = []
+        for i, v in enumerate(value):
+            out.append(self._check_num(f"{name}[{i}]", v, positive, False))
+            if reach and (problem := reach_problem(out[-1])):
                 self.fail(f"{name}[{i}]", problem)
         return out
 

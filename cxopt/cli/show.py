@@ -101,5 +101,5 @@ def run(args) -> int:
                              source=Path(args.result), pose="" if args.pose == "grasp" else args.pose)
     many = len(indices) > 1
     pose = "" if args.pose == "grasp" else f" at {'their' if many else 'its'} {args.pose} pose{'s' if many else ''}"
-    print(f"wrote {args.out} ({len(indices)} grasp{'s' if len(indices) > 1 else ''}{pose}, {used} renderer)")
+    print(f"wrote {args.out} ({len(indices)} grasp{'s' if many else ''}{pose}, {used} renderer)")
     return 0

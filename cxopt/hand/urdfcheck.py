@@ -182,12 +182,12 @@ def check_urdf_xml(urdf: Path, robot: ET.Element, mesh_dirs: Sequence[str | Path
         raise HandError(urdf, "", f"the root element is <{robot.tag}>, not <robot>")
     if not robot.get("name"):
         raise HandError(urdf, "robot", "needs a name attribute")
-    count = len(robot.findall("link"))
-    if count > MAX_LINKS:
-        raise HandError(urdf, "link", f"{count} links: cxopt takes hands of up to {MAX_LINKS} (its models' memory "
-                                      "grows with about the square of the count: ~0.7 GB at 200)")
+    link_elements = robot.findall("link")
+    if len(link_elements) > MAX_LINKS:
+        raise HandError(urdf, "link", f"{len(link_elements)} links: cxopt takes hands of up to {MAX_LINKS} "
+                                      "(its models' memory grows with about the square of the count)")
     links: set[str] = set()
-    for el in robot.findall("link"):
+    for el in link_elements:
         name = _unique_name(urdf, el, links)
         for part in el:
             problem = (_geometry_problem(part) if part.tag in ("collision", "visual") else
