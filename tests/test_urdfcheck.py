@@ -61,6 +61,15 @@ def test_the_base_urdf_loads(tmp_path, capfd):
     ('<sphere radius="0.008"/>', '<mesh filename="no_such.stl"/>', "link dist", "mesh file 'no_such.stl' not found"),
     # urdfdom takes these, the solve cannot use them (NaN axis, a hang, errors naming nothing)
     ('<axis xyz="0 1 0"/>', '<axis xyz="0 0 0"/>', "joint j1", "<axis xyz='0 0 0'> is zero"),
+    # its square overflows (Pinocchio's axis becomes 0) or underflows (it stays 1e-300 long)
+    ('<axis xyz="0 1 0"/>', '<axis xyz="1e300 0 0"/>', "joint j1", "<axis xyz='1e300 0 0'> is too long to normalise"),
+    ('<axis xyz="0 1 0"/>', '<axis xyz="1e-300 0 0"/>', "joint j1", "<axis xyz='1e-300 0 0'> is too short to normalise"),
+    # lengths no hand has (coal and the sphere sets lose every millimetre there)
+    ('xyz="0 0 0.04"', 'xyz="0 0 1e300"', "joint j2", "<origin xyz='0 0 1e300'> must be within ±100 m"),
+    ('<box size="0.08 0.08 0.01"/>', '<box size="1e3 0.08 0.01"/>', "link palm", "<box size='1e3 0.08 0.01'> must be within ±100 m"),
+    ('<sphere radius="0.008"/>', '<sphere radius="1e300"/>', "link dist", "<sphere radius='1e300'> must be within ±100 m"),
+    ('<origin xyz="0 0 0.02" rpy="0 0 0"/><geometry><cylinder', '<origin xyz="0 0 -200" rpy="0 0 0"/><geometry><cylinder',
+     "link prox", "<collision>: <origin xyz='0 0 -200'> must be within ±100 m"),
     ('<sphere radius="0.008"/>', '<sphere radius="0"/>', "link dist", "<collision>: <sphere radius='0'> must be positive"),
     ('<cylinder radius="0.007"', '<cylinder radius="-0.007"', "link prox", "<cylinder radius='-0.007'> must be positive"),
     ('length="0.03"', 'length="0"', "link prox", "<cylinder length='0'> must be positive"),

@@ -20,6 +20,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ..errors import HandError
+from ..values import reach_problem
 
 JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
 _GEOMETRY = {"box": ("size",), "sphere": ("radius",), "cylinder": ("radius", "length"), "mesh": ("filename",)}
@@ -43,7 +44,9 @@ def _number(text: str) -> bool:
         return False
 
 
-def _vector_problem(el: ET.Element | None, attr: str, n: int = 3, positive: bool = False) -> str | None:
+def _vector_problem(el: ET.Element | None, attr: str, n: int = 3, positive: bool = False,
+                    reach: bool = False) -> str | None:
+    """``reach``: the numbers are lengths [m], within ±:data:`~cxopt.values.MAX_LENGTH`."""
     if el is None or el.get(attr) is None:
         return None
     parts = el.get(attr).split()
@@ -51,12 +54,19 @@ def _vector_problem(el: ET.Element | None, attr: str, n: int = 3, positive: bool
         return f"<{el.tag} {attr}={el.get(attr)!r}> must be {n} numbers"
     if positive and not all(float(p) > 0 for p in parts):
         return f"<{el.tag} {attr}={el.get(attr)!r}> must be {n} positive numbers"
-    return None
+    return _reach(el, attr, parts) if reach else None
 
 
-def _origin_problem(el: ET.Element) -> str | None:
+def _reach(el: ET.Element, attr: str, parts: list[str]) -> str | None:
+    """Lengths [m] of a hand beyond ±100 m: no hand is that big, and coal's and the sphere sets'
+    numbers lose every digit of a millimetre there."""
+    problem = next((p for p in (reach_problem(float(v)) for v in parts) if p), None)
+    return f"<{el.tag} {attr}={el.get(attr)!r}> {problem}" if problem else None
+
+
+def _origin_problem(el: ET.Element, reach: bool = False) -> str | None:
     origin = el.find("origin")
-    return _vector_problem(origin, "xyz") or _vector_problem(origin, "rpy")
+    return _vector_problem(origin, "xyz", reach=reach) or _vector_problem(origin, "rpy")
 
 
 def _geometry_problem(el: ET.Element) -> str | None:
@@ -77,7 +87,7 @@ def _geometry_problem(el: ET.Element) -> str | None:
     # hangs or breaks the solve); cxopt never reads a visual, so only its syntax is checked
     positive = el.tag == "collision"
     if shape.tag == "box":
-        bad = _vector_problem(shape, "size", positive=positive)
+        bad = _vector_problem(shape, "size", positive=positive, reach=positive)
     elif shape.tag == "mesh":             # a negative scale mirrors the mesh (a left hand from a right one)
         bad = _vector_problem(shape, "scale")
         if not bad and positive and shape.get("scale") is not None and \
@@ -88,12 +98,14 @@ def _geometry_problem(el: ET.Element) -> str | None:
                     for a in _GEOMETRY[shape.tag] if not _number(shape.get(a))), None)
         bad = bad or next((f"<{shape.tag} {a}={shape.get(a)!r}> must be positive" for a in _GEOMETRY[shape.tag]
                            if positive and not float(shape.get(a)) > 0), None)
+        bad = bad or next((p for p in (_reach(shape, a, [shape.get(a)]) for a in _GEOMETRY[shape.tag])
+                           if positive and p), None)
     if bad:
         return bad
     material = el.find("material")
     if el.tag == "visual" and material is not None and material.get("name") is None:
         return "<material> needs the attribute 'name'"
-    return _origin_problem(el)
+    return _origin_problem(el, reach=positive)
 
 
 def _inertial_problem(el: ET.Element) -> str | None:
@@ -144,11 +156,17 @@ def _joint_problem(el: ET.Element, links: set[str]) -> str | None:
                 if not _number(value):
                     return f"<{tag} {attr}={value!r}> must be a finite number"
     axis = el.find("axis")
-    bad = _origin_problem(el) or _vector_problem(axis, "xyz")
+    bad = _origin_problem(el, reach=True) or _vector_problem(axis, "xyz")
     moves = el.get("type") in ("revolute", "continuous", "prismatic")   # a fixed joint's axis is ignored
-    if not bad and moves and axis is not None and axis.get("xyz") is not None and \
-            not any(float(v) for v in axis.get("xyz").split()):
-        bad = f"<axis xyz={axis.get('xyz')!r}> is zero: a joint axis needs a direction"
+    if not bad and moves and axis is not None and axis.get("xyz") is not None:
+        xyz = [float(v) for v in axis.get("xyz").split()]
+        square = sum(v * v for v in xyz)        # what the parser normalises by, in doubles
+        if not any(xyz):
+            bad = f"<axis xyz={axis.get('xyz')!r}> is zero: a joint axis needs a direction"
+        elif not sys.float_info.min <= square < float("inf"):
+            # its square overflows (the axis becomes 0) or underflows (it stays unnormalised)
+            bad = (f"<axis xyz={axis.get('xyz')!r}> is too {'long' if square else 'short'} to normalise "
+                   "in double precision: give the direction with components near 1")
     return bad
 
 
@@ -175,7 +193,8 @@ def check_urdf_xml(urdf: Path, robot: ET.Element, mesh_dirs: Sequence[str | Path
     unknown joint types, joints without parent/child or with links that do not exist, revolute
     and prismatic joints without ``<limit>``, malformed numbers, geometry and inertials, and link
     trees that are not one tree; and for what urdfdom takes but the solve cannot use: a zero
-    joint axis, a collision shape without volume (a size not positive, a mesh scale with a zero component), a negative
+    or unnormalisable joint axis, a joint's or collision's origin or a collision size beyond
+    ±100 m, a collision shape without volume (a size not positive, a mesh scale with a zero component), a negative
     mass or moment of inertia, a collision mesh file that is not a mesh (:func:`check_mesh_files`,
     looked up in ``mesh_dirs``)."""
     if robot.tag != "robot":
