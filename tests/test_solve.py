@@ -281,6 +281,28 @@ def test_refinement_only_for_faults_of_the_sphere_sets(paper):
     assert not pipe._refinable(ok, NS(kinds=["penetration"], touching=[], penetrating=[NS(link="ring_distal", payload=0)]), {})
 
 
+def test_a_stalled_point_is_solved_once_more_only_once(paper):
+    """A point at Ipopt's iteration limit without faults is solved once more from itself, but a
+    re-solve that stalls again is not solved a third time (allegro_two_spheres' start 4 ran
+    three times to the limit, 750 iterations, and never verified)."""
+    import dataclasses
+
+    from cxopt.pipeline.run import Pipeline
+
+    pipe = Pipeline(paper, "optimal", 1, 0)
+    solve, calls = pipe.nlp.solve, []
+
+    def stalling(*args, **kwargs):          # the real solve, reported as stopped at the limit
+        calls.append(kwargs.get("offsets"))
+        return dataclasses.replace(solve(*args, **kwargs), success=False, status="Maximum_Iterations_Exceeded")
+
+    pipe.nlp.solve = stalling
+    a = pipe.attempt(0, loads=False)
+    assert len(calls) == 2 and calls[0] is None and calls[1] is not None
+    assert not a.verified and a.reasons == ["Ipopt: Maximum_Iterations_Exceeded"]
+    assert a.grasp.solver["refinements"] == 1
+
+
 def test_refinement_offsets_hold_penetrating_links(paper):
     """Offsets: exact − smooth for every active contact; for a penetrating (or earlier held)
     link that is no active contact the same difference, never positive (its row is never
@@ -348,7 +370,7 @@ def test_refinement_rounds_are_bounded(paper):
     calls = []
     solve = pipe.nlp.solve
     pipe.nlp.solve = lambda *a, **k: calls.append(k.get("offsets")) or solve(*a, **k)
-    pipe._refinable = lambda res, ver, exact: bool(res.contacts)
+    pipe._refinable = lambda res, ver, exact, restart=True: bool(res.contacts)
     a = pipe.attempt(0)
     assert len(calls) == 1 + REFINE_ROUNDS
     assert calls[0] is None and all(c is not None for c in calls[1:])

@@ -178,14 +178,15 @@ class Pipeline:
                 reasons.append(f"{CONTACT_GAP} {c.link} is {d * 1e3:.2f} mm from {c.payload} (exact geometry)")
         return cfg, ver, reasons, exact
 
-    def _refinable(self, res, ver, exact: dict) -> bool:
+    def _refinable(self, res, ver, exact: dict, restart: bool = True) -> bool:
         """Ipopt converged (or ran out of iterations) and every fault follows from the sphere
         sets' error, which a shifted distance row corrects: active contacts off the exact
         surface (then the quality may fail too: the exact measure does not see a contact beyond
         the tolerance), links deeper in a payload than the tolerance and links that may not
         touch within the tolerance of one, each with a distance row of its own; or Ipopt ran
         out of iterations at a point without any fault on exact geometry whose quality row
-        σ ≥ Q_min, if any, holds to :data:`STALLED_QUALITY` (solved once more from there). An
+        σ ≥ Q_min, if any, holds to :data:`STALLED_QUALITY` (solved once more from there, when
+        ``restart``: once an attempt; every such re-solve that verified converged the first time). An
         active contact off the exact surface must
         hold its smooth row (to the tolerance plus its link's sphere-set error): a gap where
         the row itself is unmet (Ipopt stopped short of it) is no sphere-set error. The refined
@@ -200,10 +201,16 @@ class Pipeline:
         deep = {(d.link, inst.payloads[d.payload].name) for d in ver.penetrating + ver.touching}
         converged = bool(res.success) or res.status == "Maximum_Iterations_Exceeded"
         allowed = ("quality", "penetration", "contact_link") if gaps else ("penetration", "contact_link")
-        stalled = (res.status == "Maximum_Iterations_Exceeded" and not ver.kinds
-                   and res.residuals.get(QualityAtLeast.name, 0.0) <= STALLED_QUALITY)
+        stalled = restart and self._stalled(res, ver)
         return (converged and (bool(gaps | deep) or stalled) and all(k in allowed for k in ver.kinds)
                 and all(key in gaps or self.nlp.payload_row(*key) is not None for key in deep))
+
+    @staticmethod
+    def _stalled(res, ver) -> bool:
+        """At the iteration limit without any fault on exact geometry, the quality row (if any)
+        met to :data:`STALLED_QUALITY`: a point to solve once more from."""
+        return (res.status == "Maximum_Iterations_Exceeded" and not ver.kinds
+                and res.residuals.get(QualityAtLeast.name, 0.0) <= STALLED_QUALITY)
 
     def _offsets(self, res, cfg, ver, exact: dict, held: dict) -> dict:
         """(link, payload name) -> δ = exact − smooth distance [m] at ``res``, for every active
@@ -270,8 +277,9 @@ class Pipeline:
         t0 = time.perf_counter()
         cfg, ver, reasons, exact = self._check(res)
         solve_time, iterations, offsets = res.wall_time, res.iterations, {}
-        rounds = 0
-        while rounds < REFINE_ROUNDS and self._refinable(res, ver, exact):
+        rounds, restarted = 0, False
+        while rounds < REFINE_ROUNDS and self._refinable(res, ver, exact, restart=not restarted):
+            restarted = restarted or self._stalled(res, ver)
             offsets = self._offsets(res, cfg, ver, exact, offsets)
             t1 = time.perf_counter()
             again = self.nlp.solve(res, REFINE_OPTIONS, contacts=contacts, offsets=offsets)
