@@ -7,6 +7,7 @@ from functools import cached_property
 import numpy as np
 import pinocchio as pin
 
+from .errors import InputError
 from .instance import Instance
 
 
@@ -31,7 +32,17 @@ class Configuration:
 
     @classmethod
     def of_grasp(cls, instance: Instance, grasp) -> "Configuration":
-        """A grasp record's joints and payload poses (a :class:`~cxopt.grasp.Grasp` of ``instance``)."""
+        """A grasp record's joints and payload poses (a :class:`~cxopt.grasp.Grasp` of ``instance``:
+        a value for each of its hand's joints, its payloads by name in order; else an
+        :class:`~cxopt.errors.InputError`)."""
+        where = f"grasp of {grasp.instance}"
+        missing = [j for j in instance.hand.joint_names if j not in grasp.joints]
+        if missing:
+            raise InputError(where, "joints", f"no value for joint {missing[0]!r} of hand {instance.hand.name} "
+                                              f"(instance {instance.name}): a grasp of another hand?")
+        names, got = [p.name for p in instance.payloads], [o.get("name") for o in grasp.objects]
+        if got != names:
+            raise InputError(where, "objects", f"{got} are not the payloads {names} of instance {instance.name}")
         q = np.array([grasp.joints[j] for j in instance.hand.joint_names], dtype=float)
         return cls(instance, q, [(o["position"], o["quaternion"]) for o in grasp.objects])
 

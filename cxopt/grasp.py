@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .errors import ResultFileError
+from .errors import InputError, ResultFileError
 from .grasp_fields import (  # noqa: F401  (re-exported: the format's constants and shared checks)
     NORMAL_NORM_TOL, OBSTACLE_SHAPES, QUATERNION_NORM_TOL, SHAPES, SIZE_COUNTS, contact_fields, friction_edges,
     is_number, need, number, pregrasp_field, quality_field, solid, solid_fields, unique_names, urdf_sha_field,
@@ -94,8 +94,9 @@ class Grasp:
 
     @classmethod
     def from_dict(cls, d: Any, source: Path, where: str = "") -> "Grasp":
-        """Validate and build a grasp; relative paths are taken relative to ``source``'s folder."""
-        return _parse(d, source, where)
+        """Validate and build a grasp; relative paths are taken relative to ``source``'s folder
+        (a path or a string)."""
+        return _parse(d, Path(source), where)
 
 
 def _rel(p: str, base: Path) -> str:
@@ -123,7 +124,7 @@ def _jsonable(x):
 
 def _parse(d: Any, source: Path, where: str) -> Grasp:
     if not isinstance(d, dict):
-        raise ResultFileError(source, where.rstrip("."), "a grasp must be a JSON object")
+        raise ResultFileError(source, where.rstrip(". :"), "a grasp must be a JSON object")
     if d.get("schema") != SCHEMA:
         raise ResultFileError(source, f"{where}schema", f"must be {SCHEMA!r}, got {d.get('schema')!r}")
     base = source.parent
@@ -190,6 +191,8 @@ def pregrasp_wrist(grasp: Grasp) -> np.ndarray:
 def read_grasps(path: str | Path, allow_empty: bool = True) -> list[Grasp]:
     """Read a ``.json`` (one grasp or a list) or ``.jsonl`` file; :class:`ResultFileError` on bad
     input, and on a file without a grasp (an empty list or ``.jsonl``) unless ``allow_empty``."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise ResultFileError(None, "path", f"must be a file path, got {type(path).__name__}")
     grasps = _read(Path(path))
     if not grasps and not allow_empty:
         raise ResultFileError(path, "", "no grasps in the file")
@@ -214,6 +217,10 @@ def write_grasps(path: str | Path, grasps: list[Grasp]) -> Path:
 
     The text goes to ``<path>.tmp`` first, then replaces ``path``; on failure (an ``OSError``
     such as ``path`` being a folder) the temp file is removed and the error raised."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise InputError(None, "path", f"must be a file path, got {type(path).__name__}")
+    if not isinstance(grasps, (list, tuple)) or not all(isinstance(g, Grasp) for g in grasps):
+        raise InputError(path, "grasps", "must be a list of Grasp records (cxopt.grasp.Grasp)")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     base = path.resolve().parent

@@ -6,6 +6,8 @@ documented in ``instances/README.md``; :func:`load_instance` checks every key.
 
 from __future__ import annotations
 
+import os
+
 import re
 from dataclasses import dataclass
 from functools import cached_property
@@ -165,9 +167,21 @@ def resolve_instance_path(name_or_path: str | Path) -> Path:
     path = usable_path(text, InstanceError)
     if path.suffix == ".toml" or path.exists():
         if not path.is_file():
-            raise InstanceError(path, "", "instance file not found")
+            raise InstanceError(path, "", "is a directory, not an instance file" if path.is_dir()
+                                else "instance file not found")
         return path
     raise InstanceError(text, "", f"no such instance (shipped: {', '.join(shipped)}; or give a .toml path)")
+
+
+def as_instance(instance: "Instance | str | os.PathLike") -> Instance:
+    """``instance`` itself, or the instance a shipped name or a ``.toml`` path names
+    (:func:`load_instance`); anything else is an :class:`InstanceError`."""
+    if isinstance(instance, Instance):
+        return instance
+    if isinstance(instance, (str, os.PathLike)):
+        return load_instance(instance)
+    raise InstanceError(None, "instance", "must be an Instance, a shipped instance name or a .toml path, "
+                                          f"got {type(instance).__name__}")
 
 
 def load_instance(name_or_path: str | Path) -> Instance:

@@ -149,7 +149,7 @@ def test_build_is_inspectable_without_solving(paper_nlp):
     assert paper_nlp.hessian_sparsity().shape == (paper_nlp.layout.n, paper_nlp.layout.n)
     assert paper_nlp.block("payload[thumb|ball]").row("thumb_proximal") in paper_nlp.block_rows("payload[thumb|ball]")
     assert "wrench[ball]" in paper_nlp.describe()
-    with pytest.raises(KeyError, match="no block"):
+    with pytest.raises(InputError, match="no block"):
         paper_nlp.block("nonsense")
 
 

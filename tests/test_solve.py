@@ -196,7 +196,7 @@ def test_api_checks_starts_and_seed_before_any_work(starts, seed, key, monkeypat
     import cxopt
     from cxopt.errors import InputError
 
-    monkeypatch.setattr(sys.modules["cxopt.pipeline.run"], "load_instance", lambda *a: pytest.fail("work started"))
+    monkeypatch.setattr(sys.modules["cxopt.pipeline.run"], "as_instance", lambda *a: pytest.fail("work started"))
     for call in (run, cxopt.solve):
         with pytest.raises(InputError) as err:
             call("paper_utah_mit_sphere", "optimal", starts=starts, seed=seed)

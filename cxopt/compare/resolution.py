@@ -75,9 +75,9 @@ def _pen(g) -> float | None:   # [m]
 def study(instance, resolutions, starts: int = 16, seed: int = 0, say=None) -> list[dict]:
     """Core of the study: one :func:`grid_row` per resolution, then one :func:`solver_row`
     (left out when ``starts`` is 0). ``instance``: an Instance or a shipped name."""
-    from ..instance import load_instance
+    from ..instance import as_instance
 
-    inst = load_instance(instance) if isinstance(instance, str) else instance
+    inst = as_instance(instance)
     say = say or (lambda _: None)
     rows = []
     for n in resolutions:

@@ -12,7 +12,6 @@ compiled solver; :func:`build_nlp` caches it. When the solver chooses the contac
 from __future__ import annotations
 
 import math
-import os
 from collections import OrderedDict
 from dataclasses import dataclass, field
 
@@ -291,15 +290,20 @@ def build_nlp(instance, formulation: "str | Formulation" = "optimal", contacts=N
         jit: compile the NLP's functions to C (``None``: the ``CXOPT_JIT`` environment variable,
             default on); falls back to interpreted functions if compilation fails.
         cache: reuse the compiled programme of an earlier call with the same instance object,
-            formulation content and ``jit`` (the contact set never forces a rebuild).
+            formulation content, ``jit`` and slot count (a contact set within the slots never
+            forces a rebuild; one with more contacts on a payload builds, once, a bigger variant).
     """
-    from ..instance import load_instance
+    from ..errors import InputError
+    from ..instance import as_instance
     from .compile import jit_default
     from .solve import NLP, contact_set
 
-    if isinstance(instance, (str, os.PathLike)):
-        instance = load_instance(instance)
+    instance = as_instance(instance)
     form = load_formulation(formulation)
+    if jit is not None and not isinstance(jit, (bool, np.bool_)):
+        raise InputError(None, "jit", f"must be True, False or None (the CXOPT_JIT variable), got {jit!r}")
+    if slots is not None and (isinstance(slots, bool) or not isinstance(slots, (int, np.integer)) or slots < 1):
+        raise InputError(None, "slots", f"must be a whole number ≥ 1 or None (the default), got {slots!r}")
     use_jit = jit_default() if jit is None else bool(jit)
     K = None
     if not form.free_contacts:

@@ -15,8 +15,12 @@ def contact_set(instance, contacts) -> frozenset[tuple[str, int]]:
     ``link`` and ``payload`` (coal :class:`~cxopt.sets.contacts.LinkDistance`) attributes.
     """
     names = [p.name for p in instance.payloads]
+    if contacts is None:
+        return frozenset()
+    if isinstance(contacts, str) or not hasattr(contacts, "__iter__"):
+        raise InputError(None, "contacts", f"must be a list of links or (link, payload) pairs, got {contacts!r}")
     out = set()
-    for c in contacts or ():
+    for c in contacts:
         if isinstance(c, str):
             if len(names) != 1:
                 raise InputError(None, "contacts", f"{c!r}: name the payload too, there are {len(names)}")
@@ -37,7 +41,8 @@ def contact_set(instance, contacts) -> frozenset[tuple[str, int]]:
         if not (isinstance(pay, (int, np.integer)) and 0 <= pay < len(names)):
             raise InputError(None, "contacts", f"bad payload index {pay!r}")
         if link not in instance.hand.contact_links:
+            hint = " (a (link, payload) pair goes inside the list)" if link in names else ""
             raise InputError(None, "contacts", f"{link!r} is not a contact link of hand {instance.hand.name} "
-                                               f"({', '.join(instance.hand.contact_links)})")
+                                               f"({', '.join(instance.hand.contact_links)}){hint}")
         out.add((str(link), int(pay)))
     return frozenset(out)

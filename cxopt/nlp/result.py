@@ -42,7 +42,9 @@ class NLPResult:
             ``formulations/optimal.md``); sigma: σ = s/√d − sqrt(|w|² + δ²) itself (may be < 0).
         contacts: the active contacts (for ``free_contacts``: those chosen by the solver).
         iterations: Ipopt iterations (summed over phases); wall_time [s] of the whole call.
-        residuals: max bound violation per named block, plus ``"q_lim"`` (variable bounds).
+        residuals: max bound violation per named block, plus ``"q_lim"`` (the configuration
+            variables' bounds, as Ipopt returned them: up to its ``bound_relax_factor`` outside;
+            ``x`` itself is clipped onto them).
         phases: per Ipopt run (``"complementarity"``, ``"fixed"``), its status, iterations, time.
         stats: raw ``solver.stats()`` of the last run.
         link_distances: (link, payload name) -> the smooth signed distance [m] of its distance

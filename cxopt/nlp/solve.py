@@ -87,8 +87,8 @@ class NLP:
         """The named constraint block (:class:`~cxopt.nlp.blocks.Block`)."""
         try:
             return self.layout.blocks[name]
-        except KeyError:
-            raise KeyError(f"no block {name!r}; blocks: {', '.join(self.layout.blocks)}") from None
+        except (KeyError, TypeError):
+            raise InputError(None, "block", f"no block {name!r}; blocks: {', '.join(self.layout.blocks)}") from None
 
     def block_rows(self, name: str) -> range:
         """Row range of a named block in the constraint vector."""
@@ -96,11 +96,17 @@ class NLP:
 
     def variable_group(self, name: str):
         """A named variable group (``x``, ``s``, ``w``, ``f``, ``slack_lo[...]``...)."""
-        return self.layout.groups[name]
+        try:
+            return self.layout.groups[name]
+        except (KeyError, TypeError):
+            raise InputError(None, "variable group", f"no group {name!r}; groups: "
+                                                     f"{', '.join(self.layout.groups)}") from None
 
     @property
     def candidates(self) -> list[tuple[str, str]]:
-        """Every (link, payload name) that may carry a contact."""
+        """Every (contact link, payload name) pair of the programme. A link the instance freezes
+        away from a payload is among them, its distance row a constant (:attr:`constants`): a
+        contact there ends ``Infeasible_Constant_Constraint``, the reason in ``stats["reason"]``."""
         names = [p.name for p in self.instance.payloads]
         return [(lk, names[j]) for lk, j in self.problem.candidates]
 
@@ -141,9 +147,11 @@ class NLP:
         return "\n".join(lines)
 
     # ------------------------------------------------------------------ starting points, bounds
-    def start_vector(self, x0) -> np.ndarray:
+    def start_vector(self, x0, key: str = "x0") -> np.ndarray:
         """Configuration variables, shape=(n,), from a Configuration, (q, poses), a CX-space
-        vector (:class:`~cxopt.cxspace.CXSpace` coordinates), an NLP ``x`` or an NLPResult."""
+        vector (:class:`~cxopt.cxspace.CXSpace` coordinates), an NLP ``x`` or an NLPResult
+        (q shape=(nq,) [rad], poses one (position [m] shape=(3,), quaternion [w, x, y, z]) per
+        payload). Anything else is an :class:`InputError` under ``key``."""
         sym = self.problem.sym
         inst = self.instance
         if isinstance(x0, NLPResult):
@@ -155,16 +163,28 @@ class NLP:
         else:
             from ..cxspace import CXSpace
 
-            v = np.asarray(x0, float).reshape(-1)
+            v = _floats(x0, key, "a configuration")
             space = CXSpace(inst)
             if v.shape == (sym.n,) and (space.dim != sym.n or not any(p.free_rotation for p in inst.payloads)):
                 return v.copy()
             if v.shape == (space.dim,):
                 q, poses = space.split(v)
             else:
-                raise InputError(None, "x0", f"expected {space.dim} CX coordinates or {sym.n} NLP variables, "
-                                             f"got shape {v.shape}")
-        q = np.asarray(q, float)
+                raise InputError(None, key, f"expected {space.dim} CX coordinates or {sym.n} NLP variables, "
+                                            f"got {_described(x0)}")
+        q = _floats(q, f"{key} q", "joint values")
+        if q.shape != (len(inst.q_nominal),):
+            raise InputError(None, f"{key} q", f"expected {len(inst.q_nominal)} joint values, got shape {q.shape}")
+        try:
+            poses = [(_floats(t, f"{key} poses", "a position"), _floats(quat, f"{key} poses", "a quaternion"))
+                     for t, quat in poses]
+        except (TypeError, ValueError):
+            raise InputError(None, f"{key} poses", "expected one (position, quaternion) pair per payload") from None
+        if len(poses) != len(inst.payloads) or any(t.shape != (3,) or quat.shape != (4,) for t, quat in poses):
+            raise InputError(None, f"{key} poses", f"expected {len(inst.payloads)} (position shape=(3,), "
+                                                   "quaternion shape=(4,)) pairs")
+        if any(not np.any(quat) for _, quat in poses):
+            raise InputError(None, f"{key} poses", "a quaternion is zero")
         names = [p.name for p in inst.payloads]
         out = np.zeros(sym.n)
         for k, var in enumerate(sym.variables):
@@ -172,8 +192,7 @@ class NLP:
                 out[k] = q[var.index]
             else:
                 t, quat = poses[names.index(var.owner)]
-                quat = np.asarray(quat, float)
-                out[k] = (np.asarray(t, float) if var.kind == "position" else quat / np.linalg.norm(quat))[var.index]
+                out[k] = (t if var.kind == "position" else quat / np.linalg.norm(quat))[var.index]
         return out
 
     # ------------------------------------------------------------------ bounds per contact set
@@ -193,7 +212,8 @@ class NLP:
     # ------------------------------------------------------------------ solve
     def solve(self, x0, options: dict | None = None, contacts=None, x_ref=None,
               offsets: dict | None = None) -> NLPResult:
-        """Solve from ``x0`` (see :meth:`start_vector`) with ``contacts`` (default: the NLP's).
+        """Solve from ``x0`` (see :meth:`start_vector`; a start outside the variables' bounds, e.g.
+        a joint beyond its limit, is moved onto them) with ``contacts`` (default: the NLP's).
 
         ``options``: Ipopt options for this call only (e.g. ``{"max_iter": 50}``; one Ipopt object
         per option set, kept with the compiled functions). ``x_ref``: the proximity term's
@@ -207,13 +227,16 @@ class NLP:
         smooth distance at an earlier solution corrects the sphere sets' error there).
         """
         t0 = time.perf_counter()
+        if options is not None and not isinstance(options, dict):
+            raise InputError(None, "options", f"must be a dict of Ipopt options or None, got {type(options).__name__}")
+        self._check_offsets(offsets)
         active = self.contacts if contacts is None else contact_set(self.instance, contacts)
         bigger = self._variant_for(active)
         if bigger is not None:
             return bigger.solve(x0, options, active, x_ref, offsets)
         x = self.start_vector(x0)
         z0 = x0.z if isinstance(x0, NLPResult) and x0.z.shape == (self.layout.n,) else None
-        ref = x if x_ref is None else self.start_vector(x_ref)
+        ref = x if x_ref is None else self.start_vector(x_ref, "x_ref")
         solver = self._solver(options)
         phases: list[dict] = []
         choose = self.formulation.contacts
@@ -234,6 +257,23 @@ class NLP:
             res = self._run(solver, first.x, first.z, ref, st, t0, phases)
             res = self._retry(res, st, options, first.x, first.z, ref, t0, phases)
         return res
+
+    def _check_offsets(self, offsets) -> None:
+        """An :class:`InputError` unless ``offsets`` is None or maps (link of the hand, payload
+        name) to a finite δ [m]."""
+        if offsets is None:
+            return
+        if not isinstance(offsets, dict):
+            raise InputError(None, "offsets", f"must be a dict (link, payload name) -> δ [m], got {type(offsets).__name__}")
+        links = set(self.instance.hand.links)
+        for key, delta in offsets.items():
+            if not (isinstance(key, tuple) and len(key) == 2 and key[0] in links):
+                raise InputError(None, "offsets", f"{key!r}: keys are (link of hand {self.instance.hand.name}, "
+                                                  "payload name) pairs")
+            self.payload_row(*key)                      # an unknown payload is an InputError there
+            if isinstance(delta, bool) or not isinstance(delta, (int, float, np.floating, np.integer)) \
+                    or not math.isfinite(delta):
+                raise InputError(None, "offsets", f"{key!r}: δ must be a finite number [m], got {delta!r}")
 
     def _retry(self, res: NLPResult, st: Setting, options, x, z0, ref, t0, phases) -> NLPResult:
         """One retry from the same start with the formulation's ``ipopt_retry`` options (with
@@ -367,7 +407,10 @@ class NLP:
         lay, sur, inst = pb.layout, pb.surrogate, self.instance
         names = [p.name for p in inst.payloads]
         xg = lay.groups["x"].cols
-        # Ipopt may end up to its bound_relax_factor (1e-8) outside a bound: clip (within tolerance)
+        # the bounds' violation as Ipopt left it (it may end up to its bound_relax_factor, 1e-8,
+        # outside a bound), then clipped onto them (within tolerance)
+        x_raw = z[xg.start:xg.stop]
+        viol = np.maximum(np.maximum(st.lbx[xg.start:xg.stop] - x_raw, x_raw - st.ubx[xg.start:xg.stop]), 0.0)
         z = np.clip(z, st.lbx, st.ubx)
         x = z[xg.start:xg.stop]
         q = inst.q_nominal.copy()
@@ -383,7 +426,6 @@ class NLP:
         wc = z[wg.start:wg.stop].reshape(len(s), sur.d)
         residuals = ({name: math.nan for name in lay.blocks} if g is None
                      else lay.residuals(g, st.lbg, st.ubg))
-        viol = np.maximum(np.maximum(st.lbx[xg.start:xg.stop] - x, x - st.ubx[xg.start:xg.stop]), 0.0)
         residuals["q_lim"] = float(viol.max()) if len(viol) else 0.0
         return NLPResult(success=success and st.infeasible is None, status=status, x=x.copy(), z=z.copy(), q=q,
                          poses=poses, objective=obj, s=s.copy(),
@@ -427,3 +469,24 @@ class NLP:
             lk, j = pb.candidates[i]
             out.append(ContactResult(lk, names[j], pts[:, i].copy(), nrm[:, i].copy(), d, phi))
         return out
+
+
+def _floats(value, key: str, what: str) -> np.ndarray:
+    """``value`` as a float array (reshaped to a column when it is a vector), finite; else an
+    :class:`InputError` under ``key``."""
+    try:
+        v = np.asarray(value, float)
+    except (TypeError, ValueError):
+        raise InputError(None, key, f"expected {what} (numbers), got {_described(value)}") from None
+    v = v.reshape(-1) if v.ndim != 1 else v
+    if not np.all(np.isfinite(v)):
+        raise InputError(None, key, f"{what} must be finite numbers")
+    return v
+
+
+def _described(value) -> str:
+    """A short description of a value for an error line: its shape, or its type."""
+    shape = getattr(value, "shape", None)
+    if shape is not None:
+        return f"shape {tuple(shape)}"
+    return f"{type(value).__name__} of {len(value)}" if isinstance(value, (list, tuple)) else type(value).__name__

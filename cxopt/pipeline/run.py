@@ -33,7 +33,7 @@ from ..configuration import Configuration
 from ..cxspace import CXSpace
 from ..errors import InputError
 from ..grasp import Grasp, make_grasp
-from ..instance import Instance, load_instance
+from ..instance import Instance, as_instance
 from ..nlp.build import build_nlp
 from ..nlp.formulation import Formulation, load_formulation
 from ..sets import as_contacts, hand_parts
@@ -130,7 +130,11 @@ class Pipeline:
                  *, warm_start: WarmStartSettings | None = None, jit: bool | None = None):
         self.n_starts, self.seed = check_starts_seed(starts, seed)      # before any work
         load_formulation(formulation)                                    # a bad file fails here too
-        self.instance = load_instance(instance) if isinstance(instance, (str, os.PathLike)) else instance
+        self.instance = as_instance(instance)
+        if warm_start is not None and not isinstance(warm_start, WarmStartSettings):
+            raise InputError(None, "warm_start", f"must be a WarmStartSettings or None, got {type(warm_start).__name__}")
+        if jit is not None and not isinstance(jit, bool):
+            raise InputError(None, "jit", f"must be True, False or None (the CXOPT_JIT variable), got {jit!r}")
         self.formulation_name = formulation
         self.warm_start_settings, self.jit = warm_start, jit
         self.timings: dict[str, float] = {}
@@ -237,6 +241,9 @@ class Pipeline:
         solve, its time and iterations counting both, and the grasp record the first
         (``solver["first_try"]``).
         ``loads``: a verified grasp's contact loads too (else :meth:`add_loads` later)."""
+        n = len(self.starts)
+        if isinstance(i, bool) or not isinstance(i, numbers.Integral) or not 0 <= i < n:
+            raise InputError(None, "i", f"must be a start index, a whole number 0 ≤ i < {n}, got {i!r}")
         w = self.starts[i]
         a = self._attempt(i, w.contacts)
         rest = self._without_palm(w.contacts)
@@ -341,10 +348,11 @@ def run(instance: Instance | str | os.PathLike, formulation: str | os.PathLike |
         A :class:`SolveReport`: ``grasps`` (verified, distinct :class:`~cxopt.grasp.Grasp`
         records, best quality first), ``attempts`` (one :class:`Attempt` per start, failed ones
         with their reasons), ``timings`` [s] (``warm_start``, ``build``, ``solve``, ``verify``,
-        ``total``) and ``note``.
+        ``total``; ``build`` is 0 when no programme was built: there was no start) and ``note``.
 
     Raises:
-        InputError: ``starts`` or ``seed`` is not a whole number in range;
+        InputError: ``starts`` or ``seed`` is not a whole number in range, ``warm_start`` or
+            ``jit`` of another type;
             :class:`~cxopt.errors.InstanceError` / :class:`~cxopt.errors.FormulationError`: a bad
             instance or formulation file (both checked before any work).
     """
@@ -361,7 +369,7 @@ def run(instance: Instance | str | os.PathLike, formulation: str | os.PathLike |
     for a in attempts:
         pipe.add_loads(a)             # the distinct grasps' (a repeat's would be thrown away)
     grasps = sorted((a.grasp for a in attempts if a.verified), key=lambda g: -g.quality["value"])
-    timings = {**pipe.timings, "solve": sum(a.time for a in attempts),
+    timings = {"build": 0.0, **pipe.timings, "solve": sum(a.time for a in attempts),
                "verify": sum(a.verify_time for a in attempts), "total": time.perf_counter() - t_all}
     note = "" if pipe.starts else f"no warm start: {pipe.warm_starter.no_start_reason()}"
     return SolveReport(pipe.instance.name, formulation, seed, grasps, attempts, timings, note)

@@ -98,13 +98,26 @@ def grasp_matrix(points, center, *, torque_scale: float | None = None) -> np.nda
 
 def gravity_wrench(mass: float, gravity=(0.0, 0.0, -9.81)) -> np.ndarray:
     """Weight of a payload applied at its centre, shape=(6,): ``[m g; 0]`` [N; N m]."""
-    mass = float(mass)
-    if not math.isfinite(mass) or mass < 0.0:
-        raise InputError(None, "mass", f"must be finite and >= 0 [kg], got {mass}")
-    g = np.asarray(gravity, dtype=float)
+    mass = _nonnegative(mass, "mass", "[kg]")
+    try:
+        g = np.asarray(gravity, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(None, "gravity", f"expected 3 finite values [m/s^2], got {gravity!r}") from None
     if g.shape != (3,) or not np.all(np.isfinite(g)):
         raise InputError(None, "gravity", f"expected 3 finite values [m/s^2], got {gravity!r}")
     return np.concatenate([mass * g, np.zeros(3)])
+
+
+def _nonnegative(value, key: str, unit: str, positive: bool = False) -> float:
+    """``value`` as a finite float ≥ 0 (> 0 when ``positive``), else an :class:`InputError`."""
+    bound = "> 0" if positive else ">= 0"
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError(None, key, f"must be a number {bound} {unit}".rstrip() + f", got {value!r}") from None
+    if not math.isfinite(v) or v < 0.0 or (positive and v == 0.0):
+        raise InputError(None, key, f"must be finite and {bound} {unit}".rstrip() + f", got {v:g}")
+    return v
 
 
 def solve_loads(
@@ -142,12 +155,17 @@ def solve_loads(
     p, n, c = _check_contacts(points, normals, center)
     mu = _check_mu(mu)
     m = _check_n_edges(n_edges)
-    w = np.asarray(w_ext, dtype=float)
+    try:
+        w = np.asarray(w_ext, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(None, "w_ext", f"expected 6 finite values [N; N m], got {w_ext!r}") from None
     if w.shape != (6,) or not np.all(np.isfinite(w)):
         raise InputError(None, "w_ext", f"expected 6 finite values, got shape {w.shape}")
-    f_min = float(f_min)
-    if not math.isfinite(f_min) or f_min < 0.0:
-        raise InputError(None, "f_min", f"must be finite and >= 0 [N], got {f_min}")
+    f_min = _nonnegative(f_min, "f_min", "[N]")
+    tol = _nonnegative(tol, "tol", "", positive=True)
+    eps_abs = _nonnegative(eps_abs, "eps_abs", "", positive=True)
+    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
+        raise InputError(None, "max_iter", f"must be a whole number >= 1, got {max_iter!r}")
     N = len(p)
     wn = float(np.linalg.norm(w))
     if N == 0:

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from ..configuration import Configuration
+from ..errors import InputError
 from .collection import instance_sets
 from .contacts import ContactFinder, LinkDistance
 from .joint_limits import JointLimits
@@ -53,7 +55,13 @@ class Verifier:
         self.quality.finder = self.finder
 
     def verify(self, cfg) -> Verification:
+        """Every exact set test at ``cfg`` (a :class:`~cxopt.configuration.Configuration` of
+        this verifier's instance); anything else is an :class:`~cxopt.errors.InputError`."""
         inst = self.instance
+        if not isinstance(cfg, Configuration):
+            raise InputError(None, "cfg", f"must be a Configuration of instance {inst.name} "
+                                          f"(Configuration(instance, q, poses) or Configuration.of_grasp), "
+                                          f"got {type(cfg).__name__}")
         th = inst.thresholds
         reasons: list[str] = []
         kinds: list[str] = []
