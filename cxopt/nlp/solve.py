@@ -20,6 +20,7 @@ from .contacts import contact_set
 from .ipopt_check import raise_for_options
 from .result import CONSTANT_INFEASIBLE, NO_CONTACTS, PHASE1_OPTIONS, ContactResult, NLPResult
 from .setting import Setting, contact_setting, full_start, with_offsets
+from .start import check_offsets, start_vector
 from .surrogate import certified_q1, sigma_value
 
 __all__ = ["CONSTANT_INFEASIBLE", "NLP", "NO_CONTACTS", "ContactResult", "NLPResult", "contact_set"]
@@ -150,50 +151,8 @@ class NLP:
     def start_vector(self, x0, key: str = "x0") -> np.ndarray:
         """Configuration variables, shape=(n,), from a Configuration, (q, poses), a CX-space
         vector (:class:`~cxopt.cxspace.CXSpace` coordinates), an NLP ``x`` or an NLPResult
-        (q shape=(nq,) [rad], poses one (position [m] shape=(3,), quaternion [w, x, y, z]) per
-        payload). Anything else is an :class:`InputError` under ``key``."""
-        sym = self.problem.sym
-        inst = self.instance
-        if isinstance(x0, NLPResult):
-            return np.asarray(x0.x, float).copy()
-        if hasattr(x0, "q") and hasattr(x0, "poses"):
-            q, poses = x0.q, x0.poses
-        elif isinstance(x0, tuple) and len(x0) == 2:
-            q, poses = x0
-        else:
-            from ..cxspace import CXSpace
-
-            v = _floats(x0, key, "a configuration")
-            space = CXSpace(inst)
-            if v.shape == (sym.n,) and (space.dim != sym.n or not any(p.free_rotation for p in inst.payloads)):
-                return v.copy()
-            if v.shape == (space.dim,):
-                q, poses = space.split(v)
-            else:
-                raise InputError(None, key, f"expected {space.dim} CX coordinates or {sym.n} NLP variables, "
-                                            f"got {_described(x0)}")
-        q = _floats(q, f"{key} q", "joint values")
-        if q.shape != (len(inst.q_nominal),):
-            raise InputError(None, f"{key} q", f"expected {len(inst.q_nominal)} joint values, got shape {q.shape}")
-        try:
-            poses = [(_floats(t, f"{key} poses", "a position"), _floats(quat, f"{key} poses", "a quaternion"))
-                     for t, quat in poses]
-        except (TypeError, ValueError):
-            raise InputError(None, f"{key} poses", "expected one (position, quaternion) pair per payload") from None
-        if len(poses) != len(inst.payloads) or any(t.shape != (3,) or quat.shape != (4,) for t, quat in poses):
-            raise InputError(None, f"{key} poses", f"expected {len(inst.payloads)} (position shape=(3,), "
-                                                   "quaternion shape=(4,)) pairs")
-        if any(not np.any(quat) for _, quat in poses):
-            raise InputError(None, f"{key} poses", "a quaternion is zero")
-        names = [p.name for p in inst.payloads]
-        out = np.zeros(sym.n)
-        for k, var in enumerate(sym.variables):
-            if var.kind == "joint":
-                out[k] = q[var.index]
-            else:
-                t, quat = poses[names.index(var.owner)]
-                out[k] = (t if var.kind == "position" else quat / np.linalg.norm(quat))[var.index]
-        return out
+        (:func:`~cxopt.nlp.start.start_vector`; anything else is an :class:`InputError` under ``key``)."""
+        return start_vector(self, x0, key)
 
     # ------------------------------------------------------------------ bounds per contact set
     def _full_start(self, x: np.ndarray, st: Setting) -> np.ndarray:
@@ -229,7 +188,7 @@ class NLP:
         t0 = time.perf_counter()
         if options is not None and not isinstance(options, dict):
             raise InputError(None, "options", f"must be a dict of Ipopt options or None, got {type(options).__name__}")
-        self._check_offsets(offsets)
+        check_offsets(self, offsets)
         active = self.contacts if contacts is None else contact_set(self.instance, contacts)
         bigger = self._variant_for(active)
         if bigger is not None:
@@ -257,23 +216,6 @@ class NLP:
             res = self._run(solver, first.x, first.z, ref, st, t0, phases)
             res = self._retry(res, st, options, first.x, first.z, ref, t0, phases)
         return res
-
-    def _check_offsets(self, offsets) -> None:
-        """An :class:`InputError` unless ``offsets`` is None or maps (link of the hand, payload
-        name) to a finite δ [m]."""
-        if offsets is None:
-            return
-        if not isinstance(offsets, dict):
-            raise InputError(None, "offsets", f"must be a dict (link, payload name) -> δ [m], got {type(offsets).__name__}")
-        links = set(self.instance.hand.links)
-        for key, delta in offsets.items():
-            if not (isinstance(key, tuple) and len(key) == 2 and key[0] in links):
-                raise InputError(None, "offsets", f"{key!r}: keys are (link of hand {self.instance.hand.name}, "
-                                                  "payload name) pairs")
-            self.payload_row(*key)                      # an unknown payload is an InputError there
-            if isinstance(delta, bool) or not isinstance(delta, (int, float, np.floating, np.integer)) \
-                    or not math.isfinite(delta):
-                raise InputError(None, "offsets", f"{key!r}: δ must be a finite number [m], got {delta!r}")
 
     def _retry(self, res: NLPResult, st: Setting, options, x, z0, ref, t0, phases) -> NLPResult:
         """One retry from the same start with the formulation's ``ipopt_retry`` options (with
@@ -470,23 +412,3 @@ class NLP:
             out.append(ContactResult(lk, names[j], pts[:, i].copy(), nrm[:, i].copy(), d, phi))
         return out
 
-
-def _floats(value, key: str, what: str) -> np.ndarray:
-    """``value`` as a float array (reshaped to a column when it is a vector), finite; else an
-    :class:`InputError` under ``key``."""
-    try:
-        v = np.asarray(value, float)
-    except (TypeError, ValueError):
-        raise InputError(None, key, f"expected {what} (numbers), got {_described(value)}") from None
-    v = v.reshape(-1) if v.ndim != 1 else v
-    if not np.all(np.isfinite(v)):
-        raise InputError(None, key, f"{what} must be finite numbers")
-    return v
-
-
-def _described(value) -> str:
-    """A short description of a value for an error line: its shape, or its type."""
-    shape = getattr(value, "shape", None)
-    if shape is not None:
-        return f"shape {tuple(shape)}"
-    return f"{type(value).__name__} of {len(value)}" if isinstance(value, (list, tuple)) else type(value).__name__
