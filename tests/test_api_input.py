@@ -136,3 +136,10 @@ def test_the_load_qp_checks_its_numbers(kwargs, key):
         solve_loads(p, n, 0.5, np.zeros(3), np.zeros(6), **kwargs)
     with pytest.raises(InputError, match="mass: must be a number"):
         gravity_wrench("a")
+
+
+def test_grasp_loads_take_contact_records(paper):
+    from cxopt.pipeline.loads import grasp_loads
+
+    with pytest.raises(InputError, match=r"contacts: \('thumb_distal', 'ball'\): give the grasp's Contact records"):
+        grasp_loads(paper, Configuration.nominal(paper), [("thumb_distal", "ball")])

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import InputError
 from ..quality.loads import gravity_wrench, resist_test_wrenches, solve_loads
 
 F_MIN = 0.1        # [N] minimum normal force per contact
@@ -36,6 +37,10 @@ def grasp_loads(instance, cfg, contacts, *, force_closure: bool = False) -> dict
     contacts were merged); ProxQP's own result still decides ``feasible``. ``merged``: the
     groups of links solved as one contact point (module doc).
     """
+    bad = next((c for c in contacts if not all(hasattr(c, a) for a in ("link", "object", "point", "normal"))), None)
+    if bad is not None:
+        raise InputError(None, "contacts", f"{bad!r}: give the grasp's Contact records (cxopt.grasp.Contact: "
+                                           "link, object, point, normal)")
     out = {}
     tol = instance.thresholds.contact_tolerance
     for j, p in enumerate(instance.payloads):
