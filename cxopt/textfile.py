@@ -55,9 +55,12 @@ def parse_json(text: str, path: str | Path, error: type[InputError], key: str = 
     """``text`` (the content of ``path``, or of its line ``key``) as JSON; ``error`` naming
     ``path`` and ``key`` (without ``key``: the line of the fault) if it is not valid JSON, is
     nested too deeply for the parser, or holds a string that is not valid Unicode text (a lone
-    UTF-16 surrogate, ``"\\ud800"``: named by its key inside, e.g. ``objects[0].name``)."""
+    UTF-16 surrogate, ``"\\ud800"``: named by its key inside, e.g. ``objects[0].name``), or
+    has an object with a key twice (the reader would keep the last one silently)."""
     try:
-        data = json.loads(text)
+        data = json.loads(text, object_pairs_hook=_unique_keys)
+    except _DuplicateKey as exc:
+        raise error(path, key, f"an object has the key {exc.args[0]!r} twice") from None
     except json.JSONDecodeError as exc:
         raise error(path, key or f"line {exc.lineno}", f"not valid JSON ({exc.msg})") from None
     except RecursionError:
@@ -70,6 +73,19 @@ def parse_json(text: str, path: str | Path, error: type[InputError], key: str = 
             where = f"{key}: {bad}" if key and bad else key or bad
             raise error(path, where, "not valid Unicode text (a lone UTF-16 surrogate such as \\ud800)")
     return data
+
+
+class _DuplicateKey(ValueError):
+    """An object of a JSON text with a key twice (``args[0]``)."""
+
+
+def _unique_keys(pairs: list) -> dict:
+    """A JSON object's (key, value) pairs as a dict; :class:`_DuplicateKey` if a key repeats."""
+    out = dict(pairs)
+    if len(out) != len(pairs):
+        seen = set()
+        raise _DuplicateKey(next(k for k, _ in pairs if k in seen or seen.add(k)))
+    return out
 
 
 def surrogate_key(data: Any) -> str | None:

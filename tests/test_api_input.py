@@ -143,3 +143,11 @@ def test_grasp_loads_take_contact_records(paper):
 
     with pytest.raises(InputError, match=r"contacts: \('thumb_distal', 'ball'\): give the grasp's Contact records"):
         grasp_loads(paper, Configuration.nominal(paper), [("thumb_distal", "ball")])
+
+
+def test_a_json_key_given_twice_is_one_result_file_error(tmp_path):
+    """JSON readers keep the last of two equal keys silently; cxopt's grasp files refuse them."""
+    f = tmp_path / "g.jsonl"
+    f.write_text('{"schema": "a", "schema": "b"}\n')
+    with pytest.raises(ResultFileError, match=r"g\.jsonl: line 1: an object has the key 'schema' twice"):
+        read_grasps(f)
