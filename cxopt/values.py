@@ -11,6 +11,7 @@ in output lines cannot be one.
 from __future__ import annotations
 
 import math
+import numbers
 import unicodedata
 
 SHOWN_DIGITS = 20          # an integer of more digits is shown by its count of digits
@@ -27,6 +28,18 @@ def reach_problem(coordinate: float, origin: str = "") -> str | None:
     if abs(coordinate) <= MAX_LENGTH:
         return None
     return f"must be within ±{MAX_LENGTH:g} m{origin} (no hand reaches farther), got {coordinate:g}"
+
+
+def whole_number_problem(value, lo: int, hi: int | None = None) -> str | None:
+    """Why ``value`` is no whole number from ``lo`` to ``hi`` (None: no upper end; a bool or a
+    float is not one), or None if it is one (an ``int`` or a NumPy integer)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        return f"must be a whole number >= {lo}, got {value!r}"
+    if value < lo:
+        return f"must be >= {lo}, got {value}"
+    if hi is not None and value > hi:
+        return f"must be at most {hi}, got {value}"
+    return None
 
 
 def is_finite(x) -> bool:

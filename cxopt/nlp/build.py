@@ -295,16 +295,16 @@ def build_nlp(instance, formulation: "str | Formulation" = "optimal", contacts=N
     """
     from ..errors import InputError
     from ..instance import as_instance
-    from .compile import jit_default
+    from ..values import whole_number_problem
+    from .compile import use_jit as resolve_jit
     from .solve import NLP, contact_set
 
     instance = as_instance(instance)
     form = load_formulation(formulation)
-    if jit is not None and not isinstance(jit, (bool, np.bool_)):
-        raise InputError(None, "jit", f"must be True, False or None (the CXOPT_JIT variable), got {jit!r}")
-    if slots is not None and (isinstance(slots, bool) or not isinstance(slots, (int, np.integer)) or slots < 1):
-        raise InputError(None, "slots", f"must be a whole number ≥ 1 or None (the default), got {slots!r}")
-    use_jit = jit_default() if jit is None else bool(jit)
+    use_jit = resolve_jit(jit)
+    problem = None if slots is None else whole_number_problem(slots, 1)
+    if problem:
+        raise InputError(None, "slots", f"{problem} (or None: the default)")
     K = None
     if not form.free_contacts:
         per_payload = [sum(1 for c in contact_set(instance, contacts) if c[1] == j) for j in range(len(instance.payloads))]

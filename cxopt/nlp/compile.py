@@ -48,6 +48,18 @@ def jit_default() -> bool:
     return os.environ.get("CXOPT_JIT", "1").strip().lower() not in ("0", "false", "no", "off")
 
 
+def use_jit(jit) -> bool:
+    """A ``jit`` argument resolved: True or False as given, None :func:`jit_default`; anything
+    else is an :class:`~cxopt.errors.InputError`."""
+    if jit is None:
+        return jit_default()
+    if not isinstance(jit, (bool, np.bool_)):
+        from ..errors import InputError
+
+        raise InputError(None, "jit", f"must be True, False or None (the CXOPT_JIT variable), got {jit!r}")
+    return bool(jit)
+
+
 def cache_dir() -> Path:
     """Compiled NLP libraries: ``<cache root>/nlp`` (:func:`cxopt.paths.cache_root`)."""
     return paths.cache_dir("nlp")

@@ -80,7 +80,7 @@ def check_offsets(nlp, offsets) -> None:
 
 
 def _floats(value, key: str, what: str) -> np.ndarray:
-    """``value`` as a float array (reshaped to a column when it is a vector), finite; else an
+    """``value`` as a float array flattened to one dimension, finite; else an
     :class:`InputError` under ``key``."""
     try:
         v = np.asarray(value, float)

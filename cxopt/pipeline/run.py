@@ -23,7 +23,6 @@ start that fails with a palm contact among its active contacts is solved once mo
 
 from __future__ import annotations
 
-import numbers
 import os
 import time
 from dataclasses import dataclass, field
@@ -35,6 +34,7 @@ from ..errors import InputError
 from ..grasp import Grasp, make_grasp
 from ..instance import Instance, as_instance
 from ..nlp.build import build_nlp
+from ..nlp.compile import use_jit
 from ..nlp.formulation import Formulation, load_formulation
 from ..sets import as_contacts, hand_parts
 from ..sets.parts import PALM
@@ -43,6 +43,7 @@ from ..sets.verify import Verifier
 from ..sim.pregrasp import PregraspChecker, pregrasp_record
 from .distinct import grasp_point, representatives
 from .loads import grasp_loads
+from ..values import whole_number_problem
 from .warmstart import WarmStart, WarmStarter, WarmStartSettings
 
 
@@ -64,13 +65,10 @@ def check_starts_seed(starts, seed, names: tuple[str, str] = ("starts", "seed"))
     """``(starts, seed)`` as ints if ``starts`` is a whole number from 1 to :data:`MAX_STARTS` and
     ``seed`` one ≥ 0 (a bool or a float is not); else :class:`~cxopt.errors.InputError` naming
     ``names`` (the CLI passes its flags)."""
-    for value, name, lo in ((starts, names[0], 1), (seed, names[1], 0)):
-        if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-            raise InputError(name, "", f"must be a whole number >= {lo}, got {value!r}")
-        if value < lo:
-            raise InputError(name, "", f"must be >= {lo}, got {value}")
-    if starts > MAX_STARTS:
-        raise InputError(names[0], "", f"must be at most {MAX_STARTS}, got {starts}")
+    for value, name, lo, hi in ((starts, names[0], 1, MAX_STARTS), (seed, names[1], 0, None)):
+        problem = whole_number_problem(value, lo, hi)
+        if problem:
+            raise InputError(name, "", problem)
     return int(starts), int(seed)
 
 
@@ -133,8 +131,7 @@ class Pipeline:
         self.instance = as_instance(instance)
         if warm_start is not None and not isinstance(warm_start, WarmStartSettings):
             raise InputError(None, "warm_start", f"must be a WarmStartSettings or None, got {type(warm_start).__name__}")
-        if jit is not None and not isinstance(jit, bool):
-            raise InputError(None, "jit", f"must be True, False or None (the CXOPT_JIT variable), got {jit!r}")
+        use_jit(jit)                                                     # a bad value fails here too
         self.formulation_name = formulation
         self.warm_start_settings, self.jit = warm_start, jit
         self.timings: dict[str, float] = {}
@@ -242,7 +239,7 @@ class Pipeline:
         (``solver["first_try"]``).
         ``loads``: a verified grasp's contact loads too (else :meth:`add_loads` later)."""
         n = len(self.starts)
-        if isinstance(i, bool) or not isinstance(i, numbers.Integral) or not 0 <= i < n:
+        if whole_number_problem(i, 0, n - 1):
             raise InputError(None, "i", f"must be a start index, a whole number 0 ≤ i < {n}, got {i!r}")
         w = self.starts[i]
         a = self._attempt(i, w.contacts)

@@ -19,6 +19,7 @@ from proxsuite import proxqp
 from scipy.optimize import linprog
 
 from ..errors import InputError
+from ..values import whole_number_problem
 from .q1 import (
     _check_contacts,
     _check_mu,
@@ -164,8 +165,9 @@ def solve_loads(
     f_min = _nonnegative(f_min, "f_min", "[N]")
     tol = _nonnegative(tol, "tol", "", positive=True)
     eps_abs = _nonnegative(eps_abs, "eps_abs", "", positive=True)
-    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
-        raise InputError(None, "max_iter", f"must be a whole number >= 1, got {max_iter!r}")
+    problem = whole_number_problem(max_iter, 1)
+    if problem:
+        raise InputError(None, "max_iter", problem)
     N = len(p)
     wn = float(np.linalg.norm(w))
     if N == 0:
