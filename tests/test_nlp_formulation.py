@@ -216,3 +216,14 @@ def test_an_hsl_solver_without_its_library_is_the_formulations_error(tmp_path):
         assert str(path) in str(err) and "Invalid_Option" in str(err)
     else:
         pytest.skip("HSL's library is installed here: ma57 solves")
+
+
+def test_options_ipopt_refuses_together_name_the_retry(tmp_path):
+    """``mehrotra_algorithm`` needs adaptive μ: the first solve runs, the retry's monotone μ over
+    it is refused (Invalid_Option), reported under the file's ``ipopt_retry``."""
+    from cxopt.pipeline import run
+
+    path = tmp_path / "meh.toml"
+    path.write_text('name = "meh"\n[ipopt]\nmehrotra_algorithm = "yes"\nmax_iter = 1\n')
+    with pytest.raises(FormulationError, match=r"meh\.toml: ipopt_retry: Ipopt refused an option .*together"):
+        run("paper_utah_mit_sphere", path, 1, 0)

@@ -335,9 +335,12 @@ class NLP:
         if str(stats.get("return_status", "")) == "Invalid_Option":   # every start would fail the same way
             from ..errors import FormulationError
 
-            raise FormulationError(self.formulation.path or "formulation", "ipopt",
+            retry = bool(phases) and phases[-1]["phase"] == "fixed (first try)"
+            raise FormulationError(self.formulation.path or "formulation", "ipopt_retry" if retry else "ipopt",
                                    "Ipopt refused an option (Invalid_Option): a linear_solver whose library "
-                                   "(HSL's libhsl) is not installed, or an option value out of its range")
+                                   "(HSL's libhsl) is not installed, an option value out of its range, or "
+                                   "options it refuses together (mehrotra_algorithm with monotone μ"
+                                   + (", the retry's [ipopt_retry] over [ipopt])" if retry else ")"))
         phases.append({"phase": phase, "status": str(stats.get("return_status", "")),
                        "iterations": iterations_of(stats), "time": time.perf_counter() - t_run})
         return self._result(np.array(sol["x"]).reshape(-1), bool(stats.get("success", False)),
