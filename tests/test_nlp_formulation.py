@@ -224,6 +224,8 @@ def test_options_ipopt_refuses_together_name_the_retry(tmp_path):
     from cxopt.pipeline import run
 
     path = tmp_path / "meh.toml"
-    path.write_text('name = "meh"\n[ipopt]\nmehrotra_algorithm = "yes"\nmax_iter = 1\n')
+    path.write_text((formulations_dir() / "optimal.toml").read_text().replace(   # optimal's programme
+        "max_iter = 100\n", 'max_iter = 1\nmehrotra_algorithm = "yes"\n', 1))
+    assert load_formulation(path).ipopt["mehrotra_algorithm"] == "yes"
     with pytest.raises(FormulationError, match=r"meh\.toml: ipopt_retry: Ipopt refused an option .*together"):
         run("paper_utah_mit_sphere", path, 1, 0)
