@@ -151,3 +151,14 @@ def test_a_json_key_given_twice_is_one_result_file_error(tmp_path):
     f.write_text('{"schema": "a", "schema": "b"}\n')
     with pytest.raises(ResultFileError, match=r"g\.jsonl: line 1: an object has the key 'schema' twice"):
         read_grasps(f)
+
+
+def test_a_status_decided_before_ipopt_says_why(paper):
+    """A contact on a link frozen away from the ball: the solve ends before Ipopt runs, and the
+    attempt's reason says which row (not just "Ipopt: Infeasible_Constant_Constraint")."""
+    pipe = Pipeline(paper, "optimal", 1, 0)
+    res = pipe.nlp.solve(pipe.space.point(pipe.starts[0].x), contacts=["palm", "thumb_distal"])
+    assert res.status == "Infeasible_Constant_Constraint" and res.iterations == 0
+    reasons = pipe._check(res)[2]
+    assert reasons[0].startswith("Infeasible_Constant_Constraint (before Ipopt ran): payload[palm|ball] palm: "
+                                 "active contact at constant distance")

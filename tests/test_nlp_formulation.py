@@ -47,6 +47,16 @@ def test_shipped_formulations_load_and_have_their_page():
     ('[smoothing]\nsphere_fine = 0.05\n', "smoothing.sphere_fine"),
     ('[smoothing]\nsoftmin = 0.5\n', "smoothing.softmin"),
     ('[smoothing]\ncontact_point_softmin = 0.02\n', "smoothing.contact_point_softmin"),
+    # a soft minimum of 3 mm puts a frozen link pair of the paper instance below its margin: every
+    # start Infeasible_Constant_Constraint; a cone ε of 10⁶ holds no force
+    ('[smoothing]\nsoftmin = 0.003\n', "smoothing.softmin"),
+    ('[smoothing]\ncone_epsilon = 1e6\n', "smoothing.cone_epsilon"),
+    ('[smoothing]\ncomplementarity = 1e6\n', "smoothing.complementarity"),
+    # the solver chooses contacts by their forces, which quality = "off" leaves out
+    ('[contacts]\nchoose = "both"\n[sets]\nquality = "off"\n[weights]\nproximity = 1.0\n', "contacts.choose"),
+    # an objective with every term off or weighted 0
+    ('[sets]\nquality = "off"\nsingularity = "barrier"\n[weights]\nsingularity = 0.0\n', "weights"),
+    ('[weights]\nquality = 0.0\nforce = 0.0\nsingularity = 0.0\n', "weights"),
     # a linear solver Ipopt knows but cannot load here: every solve Invalid_Option
     ('[ipopt]\nlinear_solver = "pardiso"\n', "ipopt.linear_solver"),
     ('[ipopt_retry]\nlinear_solver = "pardiso"\n', "ipopt_retry.linear_solver"),
@@ -187,7 +197,7 @@ def test_a_bad_option_given_in_code_is_a_formulation_error_where_the_solver_is_m
 def test_the_ends_of_the_smoothing_ranges_and_the_loadable_linear_solvers_load(tmp_path):
     path = tmp_path / "ok.toml"
     path.write_text("[smoothing]\nprune_samples = 100000\nsphere_error = 0.00025\nsphere_fine = 0.0001\n"
-                    "softmin = 0.01\ncontact_point_softmin = 0\n[ipopt]\nlinear_solver = \"spral\"\n"
+                    "softmin = 0.001\ncontact_point_softmin = 0\ncone_epsilon = 0.1\ncomplementarity = 0.01\n[ipopt]\nlinear_solver = \"spral\"\n"
                     "[ipopt_retry]\nlinear_solver = \"mumps\"\n")
     f = load_formulation(path)
     assert (f.smoothing.prune_samples, f.ipopt["linear_solver"]) == (100000, "spral")
@@ -229,3 +239,19 @@ def test_options_ipopt_refuses_together_name_the_retry(tmp_path):
     assert load_formulation(path).ipopt["mehrotra_algorithm"] == "yes"
     with pytest.raises(FormulationError, match=r"meh\.toml: ipopt_retry: Ipopt refused an option .*together"):
         run("paper_utah_mit_sphere", path, 1, 0)
+
+
+def test_an_hsl_solver_of_the_retry_fails_before_any_solve(tmp_path):
+    """The retry's linear solver is used only when a first solve fails: without libhsl a run
+    would pass or fail by whether one does. It is probed before any work instead."""
+    from cxopt.nlp.ipopt_check import linear_solver_loads
+    from cxopt.pipeline.run import Pipeline
+
+    if linear_solver_loads("ma57"):
+        pytest.skip("HSL's library is installed here: ma57 solves")
+    path = tmp_path / "retry.toml"
+    path.write_text((formulations_dir() / "optimal.toml").read_text().replace(
+        "max_iter = 150\n", 'max_iter = 150\nlinear_solver = "ma57"\n', 1))
+    assert load_formulation(path).ipopt_retry["linear_solver"] == "ma57"
+    with pytest.raises(FormulationError, match=r"retry\.toml: ipopt_retry\.linear_solver: 'ma57' needs HSL's library"):
+        Pipeline("paper_utah_mit_sphere", path, 1, 0)

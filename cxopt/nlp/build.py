@@ -297,10 +297,12 @@ def build_nlp(instance, formulation: "str | Formulation" = "optimal", contacts=N
     from ..instance import as_instance
     from ..values import whole_number_problem
     from .compile import use_jit as resolve_jit
+    from .ipopt_check import check_linear_solvers
     from .solve import NLP, contact_set
 
     instance = as_instance(instance)
     form = load_formulation(formulation)
+    check_linear_solvers(form)
     use_jit = resolve_jit(jit)
     problem = None if slots is None else whole_number_problem(slots, 1)
     if problem:

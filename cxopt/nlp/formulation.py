@@ -32,7 +32,12 @@ LINEAR_SOLVERS = ("mumps", "spral", "ma27", "ma57", "ma77", "ma86", "ma97")
 # [smoothing] ranges [m] (and counts): beyond them the sphere sets, the pruning samples or the soft
 # minima take hours or all the memory, or degenerate (a sphere-set target above a link's size)
 SMOOTHING_RANGES = {
-    "softmin": (0.0, 0.01), "contact_point_softmin": (0.0, 0.01),
+    # softmin: at 3 mm the soft minimum's bias (≤ τ·log k) already puts a frozen link pair of the
+    # paper instance below its self-collision margin, so no start could be solved
+    "softmin": (0.0, 0.001), "contact_point_softmin": (0.0, 0.01),
+    # ε of the cone per unit total normal force, ε [m] of the relaxed complementarity: beyond these
+    # every start fails (a cone of 10⁶ holds no force)
+    "cone_epsilon": (0.0, 0.1), "complementarity": (0.0, 0.01),
     "sphere_error": (2.5e-4, 0.02), "sphere_fine": (1e-4, 0.02),   # a box's two-sided set at 0.5 mm
     # takes minutes (Utah-MIT palm), at 0.1 mm hours; a capsule's inscribed one at 0.1 mm seconds
     "prune_samples": (1, 100_000),
@@ -202,9 +207,25 @@ def load_formulation(name_or_path: "str | Path | Formulation") -> Formulation:
         weights=w, smoothing=s, ipopt=_ipopt(top.table("ipopt", {})),
         ipopt_retry=_ipopt(top.table("ipopt_retry", dict(RETRY_DEFAULT))),
         ipopt_mesh=_ipopt(top.table("ipopt_mesh", {})), ipopt_retry_mesh=_ipopt(top.table("ipopt_retry_mesh", {})))
-    if form.quality == "off" and form.weights.proximity == 0.0 and form.singularity != "barrier":
-        top.fail("weights.proximity", "with sets.quality = \"off\" the objective is empty: give a proximity weight")
+    if form.quality == "off" and form.free_contacts:
+        top.fail("contacts.choose", f"{form.contacts!r} chooses contacts by their forces, which "
+                                    "sets.quality = \"off\" leaves out: choose \"warm_start\"")
+    if not _objective_terms(form):
+        top.fail("weights", "the objective is empty (every term off or weighted 0): give a weight, "
+                            "e.g. weights.proximity")
     return form
+
+
+def _objective_terms(form: Formulation) -> list[str]:
+    """The objective's terms that ``form`` switches on with a weight > 0 (``formulations/optimal.md``)."""
+    w = form.weights
+    on = {"quality": form.quality == "objective" and w.quality > 0,
+          "force": form.quality != "off" and w.force > 0,
+          "singularity": form.singularity == "barrier" and w.singularity > 0,
+          "proximity": w.proximity > 0,
+          "penalty": "penalty" in (form.payload, form.self_collision, form.obstacles) and w.penalty > 0,
+          "complementarity": form.free_contacts and form.quality != "off" and w.complementarity > 0}
+    return [k for k, v in on.items() if v]
 
 
 def _weights(t: Table) -> Weights:

@@ -35,6 +35,7 @@ from ..grasp import Grasp, make_grasp
 from ..instance import Instance, as_instance
 from ..nlp.build import build_nlp
 from ..nlp.compile import use_jit
+from ..nlp.ipopt_check import check_linear_solvers
 from ..nlp.formulation import Formulation, load_formulation
 from ..sets import as_contacts, hand_parts
 from ..sets.parts import PALM
@@ -127,7 +128,7 @@ class Pipeline:
                  starts: int = 8, seed: int = 0,
                  *, warm_start: WarmStartSettings | None = None, jit: bool | None = None):
         self.n_starts, self.seed = check_starts_seed(starts, seed)      # before any work
-        load_formulation(formulation)                                    # a bad file fails here too
+        check_linear_solvers(load_formulation(formulation))              # a bad file fails here too
         self.instance = as_instance(instance)
         if warm_start is not None and not isinstance(warm_start, WarmStartSettings):
             raise InputError(None, "warm_start", f"must be a WarmStartSettings or None, got {type(warm_start).__name__}")
@@ -167,7 +168,8 @@ class Pipeline:
         """(configuration, verification, reasons, exact distance [m] per active contact)."""
         inst = self.instance
         cfg = Configuration(inst, res.q, res.poses)
-        reasons = [] if res.success else [f"Ipopt: {res.status}"]
+        reasons = [] if res.success else [f"Ipopt: {res.status}" if res.iterations or "reason" not in res.stats
+                                          else f"{res.status} (before Ipopt ran): {res.stats['reason']}"]
         ver = self.verifier.verify(cfg)
         reasons += ver.reasons
         names = [p.name for p in inst.payloads]
