@@ -124,8 +124,7 @@ def raise_for_options(options: dict, formulation) -> None:
         problem = option_problem(key, value)
         if problem is not None:
             table = next((t for t in _TABLES if getattr(formulation, t, {}).get(key) == value), "options")
-            where = getattr(formulation, "path", None) or getattr(formulation, "name", None)
-            raise FormulationError(where, f"{table}.{key}", problem)
+            raise FormulationError(_source(formulation), f"{table}.{key}", problem)
 
 
 HSL_SOLVERS = ("ma27", "ma57", "ma77", "ma86", "ma97")   # need HSL's libhsl at run time
@@ -155,7 +154,11 @@ def check_linear_solvers(formulation) -> None:
     for table in _TABLES:
         name = getattr(formulation, table, {}).get("linear_solver")
         if name in HSL_SOLVERS and not linear_solver_loads(name):
-            where = getattr(formulation, "path", None) or getattr(formulation, "name", None)
-            raise FormulationError(where, f"{table}.linear_solver",
+            raise FormulationError(_source(formulation), f"{table}.linear_solver",
                                    f"{name!r} needs HSL's library (libhsl), which is not installed here "
                                    "(Ipopt ends every solve Invalid_Option): use mumps or spral")
+
+
+def _source(formulation):
+    """What a formulation's error names: its file, or its name when it has none."""
+    return getattr(formulation, "path", None) or getattr(formulation, "name", None)

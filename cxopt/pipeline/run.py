@@ -36,6 +36,7 @@ from ..instance import Instance, as_instance
 from ..nlp.build import build_nlp
 from ..nlp.compile import use_jit
 from ..nlp.ipopt_check import check_linear_solvers
+from ..nlp.result import CONSTANT_INFEASIBLE, NO_CONTACTS
 from ..nlp.formulation import Formulation, load_formulation
 from ..sets import as_contacts, hand_parts
 from ..sets.parts import PALM
@@ -168,8 +169,12 @@ class Pipeline:
         """(configuration, verification, reasons, exact distance [m] per active contact)."""
         inst = self.instance
         cfg = Configuration(inst, res.q, res.poses)
-        reasons = [] if res.success else [f"Ipopt: {res.status}" if res.iterations or "reason" not in res.stats
-                                          else f"{res.status} (before Ipopt ran): {res.stats['reason']}"]
+        if res.success:
+            reasons = []
+        elif res.status in (CONSTANT_INFEASIBLE, NO_CONTACTS):       # decided before Ipopt ran
+            reasons = [f"{res.status} (before Ipopt ran): {res.stats.get('reason', '')}"]
+        else:
+            reasons = [f"Ipopt: {res.status}"]
         ver = self.verifier.verify(cfg)
         reasons += ver.reasons
         names = [p.name for p in inst.payloads]
