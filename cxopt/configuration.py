@@ -17,9 +17,21 @@ class Configuration:
     """
 
     def __init__(self, instance: Instance, q: np.ndarray, poses: list[tuple[np.ndarray, np.ndarray]]):
+        """Anything but finite joints shape=(nq,) and one (position shape=(3,), non-zero
+        quaternion shape=(4,)) per payload is an :class:`~cxopt.errors.InputError`."""
         self.instance = instance
-        self.q = np.asarray(q, dtype=float)
-        self.poses = [(np.asarray(t, dtype=float), np.asarray(quat, dtype=float)) for t, quat in poses]
+        self.q = _finite(q, (instance.hand.nq,), "q", "joint values [rad]")
+        try:
+            pairs = [(t, quat) for t, quat in poses]
+        except (TypeError, ValueError):
+            raise InputError(None, "poses", "expected one (position, quaternion) pair per payload") from None
+        if len(pairs) != len(instance.payloads):
+            raise InputError(None, "poses", f"expected {len(instance.payloads)} (position, quaternion) pairs, "
+                                            f"one per payload, got {len(pairs)}")
+        self.poses = [(_finite(t, (3,), "poses", "a position [m]"), _finite(quat, (4,), "poses", "a quaternion"))
+                      for t, quat in pairs]
+        if any(not np.any(quat) for _, quat in self.poses):
+            raise InputError(None, "poses", "a quaternion is zero")
         hand = instance.hand
         self.data = hand.model.createData()
         pin.framesForwardKinematics(hand.model, self.data, self.q)
@@ -81,6 +93,18 @@ class Configuration:
     def within_limits(self, tol: float = 1e-9) -> bool:
         hand = self.instance.hand
         return bool(np.all(self.q >= hand.lower - tol) and np.all(self.q <= hand.upper + tol))
+
+
+def _finite(value, shape: tuple, key: str, what: str) -> np.ndarray:
+    """``value`` as a float array of ``shape`` with finite entries, else an InputError."""
+    try:
+        v = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(None, key, f"expected {what}, got {type(value).__name__}") from None
+    if v.shape != shape or not np.all(np.isfinite(v)):
+        raise InputError(None, key, f"expected {what}: {shape[0]} finite numbers, got shape {v.shape}"
+                                    + ("" if v.shape != shape else " with a NaN or an infinity"))
+    return v
 
 
 def placement(t, quat) -> pin.SE3:

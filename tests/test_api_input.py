@@ -162,3 +162,20 @@ def test_a_status_decided_before_ipopt_says_why(paper):
     reasons = pipe._check(res)[2]
     assert reasons[0].startswith("Infeasible_Constant_Constraint (before Ipopt ran): payload[palm|ball] palm: "
                                  "active contact at constant distance")
+
+
+@pytest.mark.parametrize("q, poses, key", [
+    (np.zeros(3), [(np.zeros(3), [1.0, 0.0, 0.0, 0.0])], "q"),
+    (None, [], "poses"),
+    (None, [([0.0, 0.0], [1.0, 0.0, 0.0, 0.0])], "poses"),
+    (None, [([0.0, 0.0, 0.1], [0.0, 0.0, 0.0, 0.0])], "poses"),
+    (np.nan, [([0.0, 0.0, 0.1], [1.0, 0.0, 0.0, 0.0])], "q"),
+    (None, 5, "poses"),
+])
+def test_a_configuration_checks_its_joints_and_poses(paper, q, poses, key):
+    """A Configuration (read by every exact set test) of wrong shapes, NaN joints or a zero
+    quaternion is one InputError, not Pinocchio's ValueError or ArgumentError or an SVD that
+    does not converge."""
+    q = paper.q_nominal if q is None else (np.full(paper.hand.nq, q) if np.isscalar(q) else q)
+    with pytest.raises(InputError, match=f"<input>: {key}: "):
+        Configuration(paper, q, poses)
