@@ -17,21 +17,9 @@ class Configuration:
     """
 
     def __init__(self, instance: Instance, q: np.ndarray, poses: list[tuple[np.ndarray, np.ndarray]]):
-        """Anything but finite joints shape=(nq,) and one (position shape=(3,), non-zero
-        quaternion shape=(4,)) per payload is an :class:`~cxopt.errors.InputError`."""
+        """Anything but what :func:`checked_state` takes is an :class:`~cxopt.errors.InputError`."""
         self.instance = instance
-        self.q = _finite(q, (instance.hand.nq,), "q", "joint values [rad]")
-        try:
-            pairs = [(t, quat) for t, quat in poses]
-        except (TypeError, ValueError):
-            raise InputError(None, "poses", "expected one (position, quaternion) pair per payload") from None
-        if len(pairs) != len(instance.payloads):
-            raise InputError(None, "poses", f"expected {len(instance.payloads)} (position, quaternion) pairs, "
-                                            f"one per payload, got {len(pairs)}")
-        self.poses = [(_finite(t, (3,), "poses", "a position [m]"), _finite(quat, (4,), "poses", "a quaternion"))
-                      for t, quat in pairs]
-        if any(not np.any(quat) for _, quat in self.poses):
-            raise InputError(None, "poses", "a quaternion is zero")
+        self.q, self.poses = checked_state(instance, q, poses)
         hand = instance.hand
         self.data = hand.model.createData()
         pin.framesForwardKinematics(hand.model, self.data, self.q)
@@ -93,6 +81,25 @@ class Configuration:
     def within_limits(self, tol: float = 1e-9) -> bool:
         hand = self.instance.hand
         return bool(np.all(self.q >= hand.lower - tol) and np.all(self.q <= hand.upper + tol))
+
+
+def checked_state(instance: Instance, q, poses, key: str = "") -> tuple[np.ndarray, list]:
+    """(q, poses) as float arrays: finite joints shape=(nq,) [rad] and one (position shape=(3,)
+    [m], non-zero quaternion shape=(4,) [w, x, y, z]) per payload; else an
+    :class:`~cxopt.errors.InputError` under ``<key> q`` or ``<key> poses``."""
+    kq, kp = f"{key} q".strip(), f"{key} poses".strip()
+    q = _finite(q, (instance.hand.nq,), kq, "joint values [rad]")
+    try:
+        pairs = [(t, quat) for t, quat in poses]
+    except (TypeError, ValueError):
+        raise InputError(None, kp, "expected one (position, quaternion) pair per payload") from None
+    if len(pairs) != len(instance.payloads):
+        raise InputError(None, kp, f"expected {len(instance.payloads)} (position, quaternion) pairs, "
+                                   f"one per payload, got {len(pairs)}")
+    out = [(_finite(t, (3,), kp, "a position [m]"), _finite(quat, (4,), kp, "a quaternion")) for t, quat in pairs]
+    if any(not np.any(quat) for _, quat in out):
+        raise InputError(None, kp, "a quaternion is zero")
+    return q, out
 
 
 def _finite(value, shape: tuple, key: str, what: str) -> np.ndarray:

@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 
+from ..configuration import checked_state
 from ..errors import InputError
 from .result import NLPResult
 
@@ -37,19 +38,7 @@ def start_vector(nlp, x0, key: str = "x0") -> np.ndarray:
         else:
             raise InputError(None, key, f"expected {space.dim} CX coordinates or {sym.n} NLP variables, "
                                         f"got {_described(x0)}")
-    q = _floats(q, f"{key} q", "joint values")
-    if q.shape != (len(inst.q_nominal),):
-        raise InputError(None, f"{key} q", f"expected {len(inst.q_nominal)} joint values, got shape {q.shape}")
-    try:
-        poses = [(_floats(t, f"{key} poses", "a position"), _floats(quat, f"{key} poses", "a quaternion"))
-                 for t, quat in poses]
-    except (TypeError, ValueError):
-        raise InputError(None, f"{key} poses", "expected one (position, quaternion) pair per payload") from None
-    if len(poses) != len(inst.payloads) or any(t.shape != (3,) or quat.shape != (4,) for t, quat in poses):
-        raise InputError(None, f"{key} poses", f"expected {len(inst.payloads)} (position shape=(3,), "
-                                               "quaternion shape=(4,)) pairs")
-    if any(not np.any(quat) for _, quat in poses):
-        raise InputError(None, f"{key} poses", "a quaternion is zero")
+    q, poses = checked_state(inst, q, poses, key)
     names = [p.name for p in inst.payloads]
     out = np.zeros(sym.n)
     for k, var in enumerate(sym.variables):
