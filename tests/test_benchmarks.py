@@ -1,0 +1,96 @@
+"""Benchmarks: the solver issue's targets on the benchmark instances (slow, ~5–10 minutes on
+2 cores with a warm cxopt cache; the first run also compiles the programmes).
+
+    python -m pytest -m benchmark -s
+
+The default test run leaves them out (``pyproject.toml``). What they assert does not depend on
+the machine — verified fractions, qualities against the grid baseline, holds in the physics
+test, compiled against interpreted results — and what does, the times, they print side by side
+(medians and ratios), never assert. The committed tables: ``results/solver_bench.md``,
+``results/grid_resolution.md``, ``results/physics/README.md``.
+"""
+
+from __future__ import annotations
+
+import statistics
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.benchmark
+
+STARTS, SEED = 16, 0
+
+
+def test_allegro_ball_starts_verify_under_both_formulations():
+    """≥ 80 % of the 16 starts verified on Allegro + ball, `optimal` and `adequate` (the issue's
+    fraction); their median local solves printed with the ratio."""
+    from cxopt.pipeline.bench import bench, to_markdown
+
+    rows = bench(["allegro_sphere"], STARTS, SEED, formulations=("optimal", "adequate"))
+    print("\n" + to_markdown(rows, f"bench(['allegro_sphere'], {STARTS}, {SEED}, optimal, adequate)"))
+    opt, adq = rows
+    print(f"median local solve: optimal {opt['median_ms']:.1f} ms, adequate {adq['median_ms']:.1f} ms, "
+          f"ratio {adq['median_ms'] / opt['median_ms']:.2f}")
+    for r in rows:
+        assert r["starts"] == STARTS
+        assert r["verified"] >= 0.8 * STARTS, r
+        assert r["distinct"] >= 1 and r["best_q"] > 0
+
+
+def test_paper_instance_solver_reaches_the_grids_best_verified_quality():
+    """On the paper's instance the solver's best verified Q1 is at least the grid baseline's best
+    verified one at every resolution up to 90 values a coordinate (5108 survivors there); the
+    grid's top-ranked candidates penetrate at the coarse resolutions and are not grasps."""
+    from cxopt.compare.resolution import study, table
+
+    rows = study("paper_utah_mit_sphere", (10, 30, 90), STARTS, SEED)
+    print("\n" + table(rows))
+    grid = [r for r in rows if r["method"] == "grid"]
+    solver = rows[-1]
+    best_grid = max(r["best_verified_q"] for r in grid if r["best_verified_q"] is not None)
+    assert solver["best_verified_q"] is not None
+    assert solver["best_verified_q"] >= best_grid, (solver, grid)
+    assert solver["best_pen"] <= 1e-3                    # the verifier's tolerance [m]
+    print(f"wall time: grid N=90 {grid[-1]['time']:.2f} s, solver {solver['time']:.2f} s")
+
+
+def test_allegro_ball_grasps_hold_in_the_physics_test():
+    """≥ 95 % of Allegro + ball's verified `optimal` grasps hold in the MuJoCo hold test
+    (DexGraspBench's protocol, `cxopt validate`'s defaults)."""
+    pytest.importorskip("mujoco")
+    import cxopt
+    from cxopt.sim.batch import summarize, validate_grasps
+
+    grasps = cxopt.solve("allegro_sphere", "optimal", starts=STARTS, seed=SEED)
+    assert grasps
+    records = validate_grasps(grasps)
+    total = summarize(records)["total"]
+    print(f"\nheld {total['passed']} of {total['grasps']}; mean hold test {total['mean_wall_time']:.2f} s a grasp")
+    assert total["passed"] >= 0.95 * total["grasps"], records
+
+
+def test_compiled_and_interpreted_programmes_solve_alike():
+    """The paper instance's programme compiled to C and interpreted: the same iterations and
+    objectives from each of the 16 pipeline starts; the median solve of each, in alternation,
+    and their ratio printed."""
+    from cxopt.nlp.build import build_nlp
+    from cxopt.pipeline.run import Pipeline
+
+    p = Pipeline("paper_utah_mit_sphere", "optimal", STARTS, SEED)
+    starts = [(p.space.point(w.x), w.contacts) for w in p.starts]
+    compiled = build_nlp("paper_utah_mit_sphere", "optimal", jit=True)
+    interpreted = build_nlp("paper_utah_mit_sphere", "optimal", jit=False)
+    assert compiled.compiled.jit and not interpreted.compiled.jit
+    times = {"compiled": [], "interpreted": []}
+    for x, contacts in starts:
+        a = compiled.solve(x, contacts=contacts)
+        b = interpreted.solve(x, contacts=contacts)
+        assert a.status == b.status and a.iterations == b.iterations
+        assert a.objective == pytest.approx(b.objective, rel=1e-7, abs=1e-10)
+        np.testing.assert_allclose(a.x, b.x, atol=1e-7)
+        times["compiled"].append(a.wall_time)
+        times["interpreted"].append(b.wall_time)
+    med = {k: 1e3 * statistics.median(v) for k, v in times.items()}
+    print(f"\nmedian solve: compiled {med['compiled']:.1f} ms, interpreted {med['interpreted']:.1f} ms, "
+          f"ratio {med['interpreted'] / med['compiled']:.2f}")
