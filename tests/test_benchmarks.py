@@ -70,6 +70,24 @@ def test_allegro_ball_grasps_hold_in_the_physics_test():
     assert total["passed"] >= 0.95 * total["grasps"], records
 
 
+def test_mesh_payload_starts_verify_and_hold():
+    """The peanut mesh (`allegro_mesh`, its pose free): ≥ 80 % of 8 starts verified, and ≥ 95 % of
+    the grasps holding in the hold test (the mesh as convex pieces there)."""
+    pytest.importorskip("mujoco")
+    from cxopt.pipeline.run import run
+    from cxopt.sim.batch import summarize, validate_grasps
+
+    report = run("allegro_mesh", "optimal", 8, SEED)
+    times = [a.time for a in report.attempts]
+    verified = sum(a.passed for a in report.attempts)           # duplicates verified too
+    print(f"\nallegro_mesh: {verified}/8 verified, median local solve {statistics.median(times):.2f} s, "
+          f"{sum(a.iterations for a in report.attempts)} iterations over the starts")
+    assert verified >= 0.8 * 8, [a.status for a in report.attempts]
+    total = summarize(validate_grasps(report.grasps))["total"]
+    print(f"held {total['passed']} of {total['grasps']}")
+    assert total["passed"] >= 0.95 * total["grasps"]
+
+
 def test_compiled_and_interpreted_programmes_solve_alike():
     """The paper instance's programme compiled to C and interpreted: the same iterations and
     objectives from each of the 16 pipeline starts; the median solve of each, in alternation,
