@@ -149,6 +149,17 @@ def test_grid_grasps_round_trip_and_record_penetration(tmp_path):
     assert parse_resolution("thumb_proximal=3", 4, CXSpace(inst).names)[CXSpace(inst).names.index("thumb_proximal")] == 3
 
 
+def test_grid_grasps_without_pregrasps_are_the_same_grasps():
+    """``pregrasps=False`` (the resolution study) leaves out only the pregrasp poses."""
+    inst = load_instance("paper_utah_mit_sphere")
+    run = run_grid(inst, [15] * 4, sets="all")
+    with_pre, without = grid_grasps(run, top=None), grid_grasps(run, top=None, pregrasps=False)
+    assert any(g.verification["passed"] and g.pregrasp for g in with_pre)
+    assert all(g.pregrasp == {} for g in without)
+    for a, b in zip(with_pre, without, strict=True):
+        assert (a.joints, a.quality, a.verification) == (b.joints, b.quality, b.verification)
+
+
 def test_cli_grid_json(tmp_path, capsys):
     out = tmp_path / "g.jsonl"
     assert main(["grid", "paper_utah_mit_sphere", "--resolution", "5", "--out", str(out),

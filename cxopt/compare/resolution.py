@@ -38,7 +38,8 @@ def grid_row(instance, resolution: int) -> dict:
     space = CXSpace(instance)
     t0 = time.perf_counter()
     run = run_grid(instance, parse_resolution(str(resolution), space.dim, space.names), sets="all")
-    grasps = grid_grasps(run, None, total_time=time.perf_counter() - t0)     # best grid Q first
+    # best grid Q first; no pregrasp poses (the study reads Q and the verification only)
+    grasps = grid_grasps(run, None, total_time=time.perf_counter() - t0, pregrasps=False)
     wall = time.perf_counter() - t0
     ok = [g for g in grasps if g.verification.get("passed")]
     best, best_ok = (grasps[0] if grasps else None), (ok[0] if ok else None)
@@ -181,7 +182,9 @@ candidates are verified on exact geometry (penetration ≤ tolerance, self-colli
 singularity, Q > 0). "best Q1 (any)" is the grid's top-ranked candidate, verified or not; Q is
 the grid's own value. Solver: `cxopt solve {args.instance} --starts {args.starts}` (formulation
 `optimal`, seed 0); "grasps" are its distinct verified grasps, "verified" the attempts that passed
-(duplicates included). Wall times include verification (solver: warm starts and NLP build too).
+(duplicates included). Wall times include verification (grid: not the pregrasp poses that
+`cxopt grid` writes with each verified grasp; solver: warm starts, NLP build and its grasps'
+pregrasps too).
 
 {table(rows)}
 

@@ -15,12 +15,15 @@ from ..sim.pregrasp import PregraspChecker, pregrasp_record
 from .search import GridRun
 
 
-def grid_grasps(run: GridRun, top: int | None = 10, total_time: float | None = None) -> list[Grasp]:
-    """The ``top`` best survivors (all if None) as verified :class:`Grasp` objects, best first."""
+def grid_grasps(run: GridRun, top: int | None = 10, total_time: float | None = None,
+                pregrasps: bool = True) -> list[Grasp]:
+    """The ``top`` best survivors (all if None) as verified :class:`Grasp` objects, best first;
+    each verified one with its pregrasp pose (:mod:`cxopt.sim.pregrasp`) unless ``pregrasps`` is
+    False (then ``pregrasp`` stays ``{}``: a study that reads only Q and the verification)."""
     inst = run.instance
     space = CXSpace(inst)
     verifier = Verifier(inst)
-    checker = PregraspChecker(inst, verifier.finder, verifier.sets)
+    checker = PregraspChecker(inst, verifier.finder, verifier.sets) if pregrasps else None
     order = run.order if top is None else run.order[:top]
     res = run.axes.counts
     out = []
@@ -36,6 +39,6 @@ def grid_grasps(run: GridRun, top: int | None = 10, total_time: float | None = N
             solver={"method": "grid", "resolution": res[0] if len(set(res)) == 1 else list(res),
                     "sets": run.sets_mode, "rank": rank, "candidate": cand,
                     "time": float(total_time if total_time is not None else sum(run.times.values()))}))
-        if ver.passed:
+        if ver.passed and pregrasps:
             out[-1].pregrasp = pregrasp_record(cfg, contacts, checker)
     return out
