@@ -1,6 +1,5 @@
-"""Benchmarks: the solver issue's targets on the benchmark instances (slow: 3.5–6 minutes on
-2 cores with a warm cxopt cache, half of it verifying the grid's 5108 survivors at N = 90; the
-first run also compiles the programmes).
+"""Benchmarks: the solver issue's targets on the benchmark instances (slow: 2.5–3.5 minutes
+on 2 cores with a warm cxopt cache; the first run also compiles the programmes).
 
     python -m pytest -m benchmark -s
 
