@@ -414,3 +414,43 @@ def test_q1_hull_without_merging_matches_qhull_default(monkeypatch):
 
     monkeypatch.setattr(q1mod, "ConvexHull", no_q0)
     assert q1_of_wrenches(W) == pytest.approx(want, rel=1e-11, abs=1e-12)
+
+
+@pytest.mark.parametrize("ring", [3, 4, 5])
+def test_rigid_motion_invariance_ring_grasp(ring):
+    """Contacts on a regular ring of a ball: p_i − c and mean(p) − p_i lie on the normals, so t1
+    comes from the ring's axis (it came from a world axis: Q1 0.2759 → 0.2663–0.2707 under rigid
+    motions of three contacts at 120°)."""
+    phi = 2 * np.pi * np.arange(ring) / ring
+    d = np.stack([np.cos(phi), np.sin(phi), np.zeros(ring)], axis=1)
+    p, n, c = 0.03 * d, -d, np.zeros(3)
+    rng = np.random.default_rng(3)
+    for forces_only in (False, True):
+        a = q1(p, n, 0.5, c, torque_scale=0.03, forces_only=forces_only)
+        assert a > 0
+        for _ in range(6):
+            R, t = rigid(rng)
+            b = q1(p @ R.T + t, n @ R.T, 0.5, R @ c + t, torque_scale=0.03, forces_only=forces_only)
+            assert b == pytest.approx(a, rel=1e-9)
+
+
+def test_an_axis_of_the_contacts_is_oriented_for_an_odd_polygon():
+    """With an odd number of cone edges t1 and −t1 give other polygons: an axis is used only
+    with a sign of its own (the points' third moment), so the cones stay covariant. Three
+    contacts on a ring at z = 0.5 and two at z = −0.75 of a ball: their centroid is its centre."""
+    def ring(k, z, phase):
+        phi = phase + 2 * np.pi * np.arange(k) / k
+        r = math.sqrt(1 - z * z)
+        return np.stack([r * np.cos(phi), r * np.sin(phi), np.full(k, z)], axis=1)
+
+    d = np.vstack([ring(3, 0.5, 0.0), ring(2, -0.75, 0.3)])
+    assert np.allclose(d.mean(axis=0), 0.0)
+    p, n, c = 0.03 * d, -d, np.zeros(3)
+    rng = np.random.default_rng(4)
+    for m in (7, 8):
+        a = q1(p, n, 0.5, c, n_edges=m, torque_scale=0.03)
+        assert a > 0
+        for _ in range(6):
+            R, t = rigid(rng)
+            b = q1(p @ R.T + t, n @ R.T, 0.5, R @ c + t, n_edges=m, torque_scale=0.03)
+            assert b == pytest.approx(a, rel=1e-9)

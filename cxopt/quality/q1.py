@@ -14,7 +14,11 @@ Conventions (see ``formulations/quality.md``):
 The friction cone of contact i is linearised by ``n_edges`` = m edges
 ``f_ij = n_i + mu (cos(2 pi j/m) t1_i + sin(2 pi j/m) t2_i)`` (unit normal component). The tangent
 basis (t1_i, t2_i) is built from the grasp itself (see :func:`tangent_basis`), so Q1 is exactly
-invariant under a rigid motion of the whole grasp except in fully degenerate configurations.
+invariant under a rigid motion of the whole grasp, except where no vector of the grasp gives
+some contact a t1 and that contact is not one of an antipodal pair alone: e.g. contact points
+whose scatter is isotropic (a regular tetrahedron's vertices on a ball), or a ball's pole with
+a regular ring of contacts on its equator. There t1 comes from a world axis, and Q1 may change
+with the pose, within the linearisation's bounds.
 """
 
 from __future__ import annotations
@@ -112,24 +116,30 @@ def _resolve_torque_scale(torque_scale, points: np.ndarray, center: np.ndarray) 
 # --------------------------------------------------------------------------------------------
 
 
-def tangent_basis(points, normals, center) -> tuple[np.ndarray, np.ndarray]:
+def tangent_basis(points, normals, center, *, signless: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """Tangent basis t1, t2 (each shape=(N, 3)) with (t1, t2, n) right-handed orthonormal.
 
-    t1_i is the tangential part of the first usable reference vector among
-    ``p_i - c`` and ``mean(p) - p_i`` (both move with the grasp, so the linearised cones are
-    rigid-motion covariant and independent of the contact order). If neither has a tangential
-    part (contact on the normal line through the centre and the contact centroid, e.g. antipodal
-    contacts), t1 is built from the world axis with the smallest ``|n_k|``; that choice gives the
-    same t1 for n and -n, so antipodal polygons are aligned.
+    t1_i is the tangential part of the first usable reference vector among ``p_i - c``,
+    ``mean(p) - p_i`` and the principal axes of the contact points' scatter that have an
+    eigenvalue of their own (all move with the grasp, so the linearised cones are rigid-motion
+    covariant and independent of the contact order). The axes reach the symmetric grasps where
+    the first two have no tangential part (contacts on a ring of a ball: the ring's axis). An
+    axis has no sign of its own: ``signless`` (an even number of cone edges, whose polygon is the
+    same for t1 and −t1) takes it as it is; otherwise it is oriented by the points' third moment
+    along it, and skipped when that is 0. If no candidate is usable (e.g. an antipodal pair, or
+    points whose scatter is isotropic), t1 comes from the world axis with the smallest
+    ``|n_k|``: the same t1 for n and −n, so an antipodal pair's polygons are aligned, and stay
+    so under any rotation.
     """
     p, n, c = _check_contacts(points, normals, center)
     N = len(p)
     t1 = np.empty((N, 3))
     centroid = p.mean(axis=0) if N else c
+    axes = _own_axes(p - centroid, signless) if N else []
     for i in range(N):
         ni = n[i]
         chosen = None
-        for v in (p[i] - c, centroid - p[i]):
+        for v in (p[i] - c, centroid - p[i], *axes):
             vn = np.linalg.norm(v)
             if vn == 0.0:
                 continue
@@ -148,6 +158,28 @@ def tangent_basis(points, normals, center) -> tuple[np.ndarray, np.ndarray]:
     return t1, t2
 
 
+def _own_axes(d: np.ndarray, signless: bool) -> list[np.ndarray]:
+    """Unit principal axes of the points ``d`` shape=(N, 3) (about their centroid) whose scatter
+    eigenvalue is apart from the other two (by > 1e-6 of the largest: an axis of a repeated
+    eigenvalue is no property of the points), most isolated first; oriented by the third moment
+    unless ``signless`` (then an axis of zero third moment is kept as well)."""
+    lam, V = np.linalg.eigh(d.T @ d)
+    tol = 1e-6 * max(float(lam[-1]), 1e-300)
+    gaps = [min(abs(lam[k] - lam[j]) for j in range(3) if j != k) for k in range(3)]
+    out = []
+    for k in sorted(range(3), key=lambda k: -gaps[k]):
+        if gaps[k] <= tol:
+            continue
+        a = V[:, k]
+        m3 = float(np.sum((d @ a) ** 3))
+        if abs(m3) > 1e-9 * float(np.sum(np.abs(d @ a) ** 3) + 1e-300):
+            a = a if m3 > 0 else -a
+        elif not signless:
+            continue
+        out.append(a)
+    return out
+
+
 def friction_cone_edges(points, normals, mu, center, *, n_edges: int = 8) -> np.ndarray:
     """Edge forces of the linearised cones, shape=(N, m, 3) [N per unit normal force].
 
@@ -156,7 +188,7 @@ def friction_cone_edges(points, normals, mu, center, *, n_edges: int = 8) -> np.
     p, n, c = _check_contacts(points, normals, center)
     mu = _check_mu(mu)
     m = _check_n_edges(n_edges)
-    t1, t2 = tangent_basis(p, n, c)
+    t1, t2 = tangent_basis(p, n, c, signless=m % 2 == 0)
     th = 2.0 * np.pi * np.arange(m) / m
     return (
         n[:, None, :]
@@ -175,7 +207,7 @@ def friction_cone_facets(points, normals, mu, center, *, n_edges: int = 8) -> np
     p, n, c = _check_contacts(points, normals, center)
     mu = _check_mu(mu)
     m = _check_n_edges(n_edges)
-    t1, t2 = tangent_basis(p, n, c)
+    t1, t2 = tangent_basis(p, n, c, signless=m % 2 == 0)
     ph = 2.0 * np.pi * (np.arange(m) + 0.5) / m
     return (
         mu * math.cos(math.pi / m) * n[:, None, :]
