@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -365,6 +366,30 @@ def test_the_default_params_are_in_range():
     assert check_params(HoldParams()) == HoldParams()
     p = params_with(["timestep=0.002", "noslip_iterations=0", "hand_solimp=0.9,0.95,0.001", "squeeze_time=0"])
     assert p.timestep == 0.002 and p.noslip_iterations == 0 and p.hand_solimp == (0.9, 0.95, 0.001)
+
+
+@pytest.mark.parametrize("field, value, message", [
+    ("noslip_iterations", 2.5, "must be a whole number, got 2.5"),      # MuJoCo's TypeError in the test
+    ("noslip_iterations", True, "must be a whole number, got True"),
+    ("condim", 4.0, "must be a whole number, got 4.0"),
+    ("gravity", 1, "must be true or false, got 1"),
+    ("kp", "5", "must be a number, got '5'"),
+    ("hand_solref", (0.01,), "must be 2 numbers"),
+    ("squeeze", "tight", "must be one of balanced, normals, file, got 'tight'"),
+    ("approach", "open", "must be one of none, pregrasp, got 'open'"),
+])
+def test_params_of_the_wrong_type_are_one_input_error(field, value, message):
+    """HoldParams built in Python are checked as ``--set`` values are (they were accepted, and the
+    hold test then failed in MuJoCo or took the value for something else)."""
+    from cxopt.sim.params import check_params
+
+    with pytest.raises(InputError, match=f"{field}: {re.escape(message)}"):
+        check_params(HoldParams(**{field: value}), "params")
+
+
+def test_the_hold_test_checks_its_params(good):
+    with pytest.raises(InputError, match="params: noslip_iterations: must be a whole number"):
+        hold_test(good, HoldParams(noslip_iterations=2.5))
 
 
 def test_validate_cli_bad_set_is_one_line_exit_2(good, tmp_path, run_cli):

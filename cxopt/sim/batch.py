@@ -9,10 +9,7 @@ from dataclasses import fields
 from ..errors import InputError
 from ..grasp import Grasp
 from .hold import hold_test
-from .params import HoldParams, check_params
-from .squeeze import SQUEEZE_KINDS
-
-STRING_CHOICES = {"squeeze": (*SQUEEZE_KINDS, "file"), "approach": ("none", "pregrasp")}   # the HoldParams fields that take a name
+from .params import STRING_CHOICES, HoldParams, check_params
 
 
 def finite_or_none(x):

@@ -30,7 +30,7 @@ from ..errors import ResultFileError
 from ..grasp import Grasp, friction_edges, pose_joints, pregrasp_wrist
 from ._mujoco import import_mujoco
 from .mjcf import SimModel, build_model
-from .params import DIRECTIONS, HoldParams
+from .params import DIRECTIONS, HoldParams, check_params
 from .squeeze import squeeze_targets
 
 
@@ -261,7 +261,9 @@ def push(st: Settled, direction, params: HoldParams, on_step=None) -> tuple[floa
 
 
 def hold_test(grasp: Grasp, params: HoldParams = HoldParams(), source=None) -> HoldResult:
-    """Run the hold test of ``grasp`` (``source`` names its file in errors)."""
+    """Run the hold test of ``grasp`` (``source`` names its file in errors; ``params`` out of
+    their types or ranges are an :class:`~cxopt.errors.InputError`, :func:`check_params`)."""
+    check_params(params, "params")
     t0 = time.perf_counter()
     st, result = settle(grasp, params, source)
     if st is None:

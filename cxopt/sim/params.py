@@ -10,7 +10,10 @@ servos), and no joint has dry friction.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import asdict, dataclass, fields
+
+from .squeeze import SQUEEZE_KINDS
 
 
 @dataclass(frozen=True)
@@ -131,6 +134,25 @@ RANGES: dict[str, tuple | list[tuple]] = {
     "max_displacement": _POS, "max_rotation_deg": (0.0, 180.0, True),
 }
 CONDIMS = (1, 3, 4, 6)   # MuJoCo's contact dimensions
+STRING_CHOICES = {"squeeze": (*SQUEEZE_KINDS, "file"), "approach": ("none", "pregrasp")}   # the fields that take a name
+
+
+def _type_problem(value, default) -> str | None:
+    """What is wrong with the type of ``value`` for a field whose default is ``default``."""
+    real = isinstance(value, numbers.Real) and not isinstance(value, bool)
+    if isinstance(default, bool):
+        ok, want = isinstance(value, bool), "true or false"
+    elif isinstance(default, int):
+        ok, want = isinstance(value, numbers.Integral) and not isinstance(value, bool), "a whole number"
+    elif isinstance(default, float):
+        ok, want = real, "a number"
+    elif isinstance(default, tuple):
+        ok = isinstance(value, tuple) and len(value) == len(default) and all(
+            isinstance(v, numbers.Real) and not isinstance(v, bool) for v in value)
+        want = f"{len(default)} numbers"
+    else:
+        ok, want = isinstance(value, str), "a name"
+    return None if ok else f"must be {want}, got {value!r}"
 
 
 def _range_problem(value, low: float, high: float, open_low: bool) -> str | None:
@@ -142,13 +164,23 @@ def _range_problem(value, low: float, high: float, open_low: bool) -> str | None
 
 
 def check_params(params: HoldParams, source: str = "--set") -> HoldParams:
-    """``params`` if every field is in its range (:data:`RANGES`, :data:`CONDIMS`, else finite
-    and >= 0); :class:`~cxopt.errors.InputError` (``source``, the field, what is wrong) otherwise."""
+    """``params`` if every field has its type (a flag true or false, a whole number where the
+    default is one) and is in its range (:data:`RANGES`, :data:`CONDIMS`, :data:`STRING_CHOICES`,
+    else finite and >= 0); :class:`~cxopt.errors.InputError` (``source``, the field, what is
+    wrong) otherwise."""
     from ..errors import InputError
 
+    defaults = HoldParams()
     for f in fields(params):
         value = getattr(params, f.name)
-        if isinstance(value, (bool, str)):
+        problem = _type_problem(value, getattr(defaults, f.name))
+        if problem:
+            raise InputError(source, f.name, problem)
+        if isinstance(value, bool):
+            continue
+        if isinstance(value, str):
+            if value not in STRING_CHOICES[f.name]:
+                raise InputError(source, f.name, f"must be one of {', '.join(STRING_CHOICES[f.name])}, got {value!r}")
             continue
         if f.name == "condim":
             if value not in CONDIMS:
