@@ -185,7 +185,8 @@ def as_instance(instance: "Instance | str | os.PathLike") -> Instance:
 
 
 def load_instance(name_or_path: str | Path) -> Instance:
-    """Load and validate an instance by shipped name or path; raises :class:`InstanceError`."""
+    """Load and validate an instance by shipped name or path; raises :class:`InstanceError`
+    (:class:`~cxopt.errors.HandError` for a fault in the hand spec or URDF it names)."""
     path = resolve_instance_path(name_or_path)
     top = Table(load_toml(path, InstanceError), path, "", InstanceError)
     top.allow("name", "description", "hand", "joints", "payloads", "obstacles", "contact", "quality",

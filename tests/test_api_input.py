@@ -113,6 +113,11 @@ def test_a_grasp_of_another_instance_is_one_input_error(paper, tmp_path):
         Configuration.of_grasp(allegro, two)
     with pytest.raises(InputError, match="cfg: must be a Configuration of instance paper_utah_mit_sphere"):
         verify(paper, {"q": 1})
+    # a Configuration of another hand's instance (it was verified against the wrong geometry)
+    with pytest.raises(InputError, match="cfg: is a Configuration of instance allegro_sphere .hand allegro., "
+                                         "not of this verifier's paper_utah_mit_sphere"):
+        verify(paper, Configuration.nominal(allegro))
+    assert verify(paper, Configuration.nominal(load_instance("paper_utah_mit_sphere"))).reasons   # the same frame
 
 
 def test_grasp_files_take_paths_and_grasp_lists(tmp_path):

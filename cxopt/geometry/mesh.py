@@ -201,8 +201,9 @@ class TriangleMesh(Shape):
 
     def sd_lower_bound(self, p: np.ndarray) -> np.ndarray:
         """sd(n) − |p − n| at the nearest grid node n (:meth:`grid`, exact sd at the nodes): a
-        lower bound, since a signed distance is 1-Lipschitz; within ~√3·h/2 of the exact value on
-        the fine grid (h = 2 mm by default), looser in the far field and beyond the grid."""
+        lower bound, since a signed distance is 1-Lipschitz; within 2·|p − n| ≤ √3·h of the exact
+        value on the fine grid (h = 2 mm by default; up to ~2.9 mm measured on the peanut), looser
+        in the far field and beyond the grid."""
         lattice = self.__dict__.get("_lattice")
         if lattice is None:
             axes, values = self.grid()

@@ -3,7 +3,7 @@
 A :class:`Block` is a named column of constraint rows with default bounds and one label per
 row; a :class:`VarGroup` a named slice of the decision vector. :class:`Layout` stacks them and
 gives each its row (or column) range. Nothing outside this package addresses rows by index:
-callers use names (``nlp.block("payload[thumb|ball]")``, ``nlp.rows("wrench[ball]", "3.fz")``).
+callers use names (``nlp.block("payload[thumb|ball]")``, ``nlp.block("wrench[ball]").row("3.fz")``).
 """
 
 from __future__ import annotations

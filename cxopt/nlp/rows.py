@@ -1,7 +1,7 @@
 """Smooth forms of the CX-space sets (what ``CXSet.smooth`` returns), one function per set kind.
 
-Every function returns :class:`Rows`: a column g with the sets' sign convention (g ≤ 0 inside
-the set, see :mod:`cxopt.sets.base`) and one label per row. Distances are soft minima over
+Every function returns :class:`Rows`: a column g with the sets' sign convention (g ≤ 0 in every row
+inside an intersection set, in some row inside a union set: :mod:`cxopt.sets.base`) and one label per row. Distances are soft minima over
 sphere pairs (:func:`cxopt.nlp.smoothmath.softmin`), never above the true sphere-set distance,
 so ``g ≥ margin`` is conservative.
 """

@@ -256,9 +256,11 @@ class NLP:
 
     def surrogate(self, x0, contacts=None) -> NLPResult:
         """The surrogate at a *fixed* configuration ``x0``: max σ over the forces, s and w alone
-        (the set rows are not enforced; the configuration is what it is). The result's
-        ``q1_lower_bound`` is σ* per payload (0 when not positive), ``objective`` −σ* (plus the
-        small regularisers); ``sigma`` σ* itself. Used to rank given grasps
+        (the set rows are not enforced; the configuration is what it is). The result's ``sigma``
+        is σ* per payload, shape=(J,); ``q1_lower_bound`` the certified bound s/√d − |w| at that
+        optimum (0 when not positive; ≥ σ*, whose root smooths |w|); ``objective`` −σ* plus the
+        regularisers, the singularity barrier among them (not small beside σ*: −0.110 against
+        σ* 0.145 on the paper instance's first start). Used to rank given grasps
         (``cxopt.nlp.surrogate_study``). Only a formulation that maximises σ (``quality =
         "objective"``) has σ in its objective; any other raises :class:`FormulationError`."""
         if self.formulation.quality != "objective":

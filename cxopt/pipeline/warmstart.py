@@ -36,8 +36,9 @@ from ..sets.parts import PALM
 @dataclass(frozen=True)
 class WarmStart:
     """A start: CX coordinates ``x`` shape=(dim,), its near-contacts (per contacting finger and
-    payload the finger is near: the finger's closest link, and the palm's when near), and its
-    ranking ``score`` (quality)."""
+    payload the finger is near: the finger's closest link among those the NLP models exactly, e.g.
+    its tip, else its closest link; and the palm when near), and its ranking ``score``
+    (quality)."""
 
     x: np.ndarray
     contacts: tuple[LinkDistance, ...]

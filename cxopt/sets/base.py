@@ -4,9 +4,12 @@ Each set knows which CX coordinates it depends on (the paper's dimensional decom
 sec. IV), gives an exact binary test on exact geometry (``contains``, used by the grid baseline
 and by verification) and a smooth CasADi expression (``smooth``, used by the NLP).
 
-Sign convention of ``smooth``: a column g(x) with g ≤ 0 (every entry) inside the set and
-g > 0 outside, so the NLP writes a set as g ≤ 0, its complement Ψ⊥ as g ≥ margin and its
-boundary ∂Ψ as g = 0.
+Sign convention of ``smooth``: a column g(x), one row per link, link pair or condition. A set
+that is an intersection of its rows (joint limits, quality) is g ≤ 0 in every row inside and
+g > 0 in some row outside. A set of what a grasp must avoid (collisions, near-singularity) is the
+union of its links', pairs' or contacts' rows: inside is g ≤ 0 in *some* row, outside g > 0 in
+every row. The NLP writes such a set's complement Ψ⊥ as g ≥ margin in every row, and the
+boundary ∂Ψ of the payload collision set (an active contact) as that link's row = 0.
 """
 
 from __future__ import annotations
@@ -35,4 +38,4 @@ class CXSet(ABC):
 
     @abstractmethod
     def smooth(self, sym):
-        """Smooth CasADi column g of a symbolic CX point ``sym``: g ≤ 0 inside the set."""
+        """Smooth CasADi column g of a symbolic CX point ``sym`` (the module's sign convention)."""

@@ -44,6 +44,11 @@ class Verification:
 KINDS = ("joint_limits", "self_collision", "collision", "singularity", "penetration", "contact_link", "quality")
 
 
+def _frame(instance) -> tuple:
+    """What a Configuration's numbers refer to: the hand's joints and the payloads' names."""
+    return instance.hand.name, tuple(instance.hand.joint_names), tuple(p.name for p in instance.payloads)
+
+
 class Verifier:
     """Holds the instance's sets (built once) and checks CX points with :meth:`verify`."""
 
@@ -56,12 +61,17 @@ class Verifier:
 
     def verify(self, cfg) -> Verification:
         """Every exact set test at ``cfg`` (a :class:`~cxopt.configuration.Configuration` of
-        this verifier's instance); anything else is an :class:`~cxopt.errors.InputError`."""
+        this verifier's instance, or of one with the same hand joints and payload names); anything
+        else is an :class:`~cxopt.errors.InputError`."""
         inst = self.instance
         if not isinstance(cfg, Configuration):
             raise InputError(None, "cfg", f"must be a Configuration of instance {inst.name} "
                                           f"(Configuration(instance, q, poses) or Configuration.of_grasp), "
                                           f"got {type(cfg).__name__}")
+        if cfg.instance is not inst and _frame(cfg.instance) != _frame(inst):
+            raise InputError(None, "cfg", f"is a Configuration of instance {cfg.instance.name} (hand "
+                                          f"{cfg.instance.hand.name}), not of this verifier's {inst.name} "
+                                          f"(hand {inst.hand.name}): its joints and poses mean nothing here")
         th = inst.thresholds
         reasons: list[str] = []
         kinds: list[str] = []
