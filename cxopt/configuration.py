@@ -28,6 +28,7 @@ class Configuration:
 
     @classmethod
     def nominal(cls, instance: Instance) -> "Configuration":
+        """The instance's nominal point: joints ``q_nominal`` and every payload's nominal pose."""
         return cls(instance, instance.q_nominal, [(p.position, p.quaternion) for p in instance.payloads])
 
     @classmethod
@@ -79,6 +80,7 @@ class Configuration:
         return dict(zip(self.instance.hand.joint_names, map(float, self.q)))
 
     def within_limits(self, tol: float = 1e-9) -> bool:
+        """Every joint within the hand's URDF limits, up to ``tol`` [rad] outside them."""
         hand = self.instance.hand
         return bool(np.all(self.q >= hand.lower - tol) and np.all(self.q <= hand.upper + tol))
 

@@ -56,18 +56,22 @@ class CXSpace:
 
     @property
     def dim(self) -> int:
+        """Number of free coordinates, the length of x."""
         return len(self.coordinates)
 
     @cached_property
     def names(self) -> list[str]:
+        """The coordinates' names in x order (joint names, ``<payload>.x``, ``<payload>.rx``...)."""
         return [c.name for c in self.coordinates]
 
     @cached_property
     def lower(self) -> np.ndarray:
+        """Lower bounds, shape=(dim,): joints' URDF limits [rad], positions [m], rotation vector components −π [rad]."""
         return np.array([c.lower for c in self.coordinates])
 
     @cached_property
     def upper(self) -> np.ndarray:
+        """Upper bounds, shape=(dim,): joints' URDF limits [rad], positions [m], rotation vector components π [rad]."""
         return np.array([c.upper for c in self.coordinates])
 
     def nominal(self) -> np.ndarray:

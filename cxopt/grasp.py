@@ -27,7 +27,8 @@ from .values import shown
 SCHEMA = "cxopt.grasp/1"
 @dataclass
 class Contact:
-    """A hand–payload contact: ``point`` [m] and outward payload ``normal`` in the hand root frame."""
+    """A hand–payload contact: ``point`` [m] and outward payload ``normal`` in the hand root frame;
+    ``signed_distance`` [m] of the link to the payload (> 0 apart, < 0 penetrating: minus the depth)."""
 
     link: str
     object: str
@@ -74,6 +75,7 @@ class Grasp:
 
     @property
     def verified(self) -> bool:
+        """``verification["passed"]``: the grasp passed the exact checks (False when absent)."""
         return bool(self.verification.get("passed", False))     # a JSON boolean in a file read (the reader checks)
 
     def q(self, joint_names: list[str]) -> np.ndarray:

@@ -65,6 +65,7 @@ class Payload:
 
     @property
     def pose(self) -> Pose:
+        """The nominal pose (``position`` [m], ``quaternion`` [w, x, y, z]) in the hand root frame."""
         return Pose(self.position, self.quaternion)
 
     @property
@@ -85,7 +86,12 @@ class Obstacle:
 
 @dataclass(frozen=True)
 class Thresholds:
-    """Tolerances of the sets: d_s,min, self-collision margin [m], contact and penetration [m], Q_min."""
+    """Tolerances of the sets: d_s,min, self-collision margin [m], contact and penetration [m], Q_min.
+
+    d_s,min bounds d_s, the product of the r largest singular values of a finger's contact-point
+    Jacobian J shape=(3, k) (:mod:`cxopt.sets.singularity`; r its generic rank: min(3, k), 2 for a
+    planar finger), so its unit is [m^r] (J in [m/rad] for revolute joints).
+    """
 
     singularity_min: float = 1e-6
     self_margin: float = 0.001
@@ -143,6 +149,7 @@ class Instance:
         return [f for f, js in self.finger_free_joints().items() if js]
 
     def payload(self, name: str) -> Payload:
+        """The payload named ``name`` (StopIteration if there is none)."""
         return next(p for p in self.payloads if p.name == name)
 
     def torque_length(self, payload: Payload) -> float:

@@ -69,6 +69,7 @@ class BatchReport:
     unmatched: list[dict] = field(default_factory=list)
 
     def to_dict(self) -> dict:
+        """Every field by name (times [s], memory [MiB]), JSON-ready."""
         return asdict(self)
 
 

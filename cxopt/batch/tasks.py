@@ -36,10 +36,12 @@ class Task:
 
     @property
     def key(self) -> tuple:
+        """The task's identity in the batch file, the values of :data:`KEY_FIELDS` in order (module doc)."""
         return (self.instance, self.formulation, self.starts, self.seed, self.digest, self.index)
 
     @property
     def label(self) -> str:
+        """Short name of the task (error messages, Dask keys): ``<instance>/<formulation>/K<starts>/S<seed>/#<i>``."""
         return f"{self.instance}/{self.formulation}/K{self.starts}/S{self.seed}/#{self.index}"
 
     def fields(self) -> dict:

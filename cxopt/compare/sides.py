@@ -48,6 +48,7 @@ class Side:
 
     @property
     def best_reported_q(self) -> float | None:
+        """Best Q among the ``reported`` grasps, verified or not (None if none)."""
         return max((r.q for r in self.reported), default=None)
 
 

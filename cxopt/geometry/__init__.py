@@ -43,11 +43,12 @@ SHAPE_PARAMS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
 def make_shape(kind: str, params: dict, source: str = "<shape>") -> Shape:
     """The shape ``kind`` from instance-file ``params`` (see ``instances/README.md``).
 
-    Keys: sphere {radius}; box {half_extents}; cylinder, capsule {radius, half_length};
-    ellipsoid {semi_axes}; polytope {vertices} or {A, b}; mesh {file, scale=1}; plane {normal,
-    offset}; optional ``rounding`` (box, cylinder, polytope) and ``resolution``, ``max_cells``
-    (mesh). A relative mesh ``file`` is resolved against the directory of ``source`` when that
-    names a file (has a suffix), else against the working directory. Errors are GeometryError(source, key, problem).
+    Keys: sphere {radius [m]}; box {half_extents [m] (3,)}; cylinder, capsule {radius [m],
+    half_length [m]}; ellipsoid {semi_axes [m] (3,)}; polytope {vertices [m] (N, 3)} or {A (M, 3),
+    b [m] (M,)}; mesh {file, scale=1 (a number or (3,))}; plane {normal (3,), offset [m]}; optional
+    ``rounding`` [m] (box, cylinder, polytope) and ``resolution`` [m], ``max_cells`` (mesh). A
+    relative mesh ``file`` is resolved against the directory of ``source`` when that names a file
+    (has a suffix), else against the working directory. Errors are GeometryError(source, key, problem).
     """
     if kind not in SHAPE_PARAMS:
         raise GeometryError(source, "shape", f"unknown shape {kind!r} (one of {', '.join(SHAPE_PARAMS)})")

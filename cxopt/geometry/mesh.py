@@ -117,7 +117,8 @@ class TriangleMesh(Shape):
         return self._bvh
 
     def nearest_triangles(self, p: np.ndarray) -> np.ndarray:
-        """Index of the nearest triangle of each point ``p`` (N, 3) (coal BVH queries)."""
+        """Index into ``faces`` of the nearest triangle of each point ``p`` (N, 3) [m], shape=(N,) int64
+        (coal BVH queries)."""
         import coal
         bvh = self._bvh_model()
         probe = coal.Sphere(1e-9)

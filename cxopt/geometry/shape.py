@@ -68,8 +68,11 @@ class Shape(ABC):
         """The depth [m] of a convex hand geometry (coal, placed at ``T`` in this shape's frame)
         in this shape, with the contact point on it, the link's point and the outward normal
         (this shape's frame), for shapes whose coal distance does not measure it (a non-convex
-        mesh: :mod:`cxopt.geometry.penetration`); None when they do not overlap, and for every
-        shape whose coal geometry is convex, where coal's own (EPA) depth is exact."""
+        mesh: :mod:`cxopt.geometry.penetration`): (depth ≥ 0, point shape=(3,) [m], link point
+        shape=(3,) [m], unit normal shape=(3,)); None when they do not overlap, and for every
+        shape whose coal geometry is convex, where coal's own (EPA) depth is exact. ``hint_point``
+        [m] and ``hint_normal``, shape=(3,): coal's witness point on the link and its direction
+        (outward), in this shape's frame."""
         return None
 
     def sd_lower_bound(self, p: np.ndarray) -> np.ndarray | None:

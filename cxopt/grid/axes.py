@@ -73,9 +73,11 @@ class GridAxes:
         self.periodic = [c.kind == "rotation" for c in space.coordinates]
 
     def shape(self, sub: list[int]) -> tuple[int, ...]:
+        """Shape of the subgrid on coordinates ``sub`` (indices into the space's coordinates): their counts."""
         return tuple(self.counts[k] for k in sub)
 
     def size(self, sub: list[int]) -> int:
+        """Number of cells of the subgrid on coordinates ``sub`` (1 when ``sub`` is empty)."""
         return int(np.prod(self.shape(sub), dtype=np.int64)) if sub else 1
 
     def cells(self, sub: list[int]) -> np.ndarray:

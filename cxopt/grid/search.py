@@ -95,13 +95,16 @@ class GridRun:
 
     @property
     def order(self) -> np.ndarray:
+        """Positions in ``survivors`` (and ``quality``, ``contacts``) by Q, best first (stable), shape=(n,)."""
         return np.argsort(-self.quality, kind="stable")
 
     @property
     def fingers(self) -> list[str]:
+        """The active fingers, one per table, in table order (the columns of ``rows``)."""
         return [t.finger for t in self.tables]
 
     def count(self, stage: str) -> int:
+        """The count ``stages`` records for ``stage`` (cells or candidates left; KeyError if unknown)."""
         return dict(self.stages)[stage]
 
     def x_of(self, candidate: int) -> np.ndarray:

@@ -39,6 +39,7 @@ class Finger:
 
     @property
     def tip(self) -> str:
+        """The finger's last link, the one farthest from the palm."""
         return self.links[-1]
 
 
@@ -221,10 +222,12 @@ class HandModel:
     # ------------------------------------------------------------------ structure
     @property
     def nq(self) -> int:
+        """Length of the joint vector q: one value per movable joint (Pinocchio's ``model.nq``)."""
         return self.model.nq
 
     @cached_property
     def links(self) -> list[str]:
+        """Every link of the URDF: the root first, then each joint's child link in file order."""
         return [self._tree.root, *self._tree.parent]
 
     def joint_index(self, name: str, source=None, key: str | None = None, error: type = HandError) -> int:
@@ -327,7 +330,7 @@ class HandModel:
         return J[:3] - pin.skew(r) @ J[3:]
 
     def neutral(self) -> np.ndarray:
-        """A configuration within limits: 0 clipped to the limits, frozen joints at their values."""
+        """A configuration within limits, shape=(nq,) [rad]: 0 clipped to the limits, frozen joints at their values."""
         q = np.clip(np.zeros(self.nq), self.lower, self.upper)
         for name, value in self.frozen.items():
             q[self.joint_names.index(name)] = value

@@ -15,8 +15,9 @@ PHASE1_OPTIONS = {"tol": 1e-5, "acceptable_tol": 1e-3, "acceptable_iter": 3, "ma
 # ---------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class ContactResult:
-    """A contact of a solution (smooth model): ``point`` [m], outward payload ``normal``, soft-min
-    ``distance`` [m] and mean normal force share ``normal_force`` (per unit total normal force)."""
+    """A contact of a solution (smooth model): ``point`` [m] shape=(3,), outward unit payload ``normal``
+    shape=(3,), both in the hand root frame, soft-min ``distance`` [m] and mean normal force share
+    ``normal_force`` (per unit total normal force)."""
 
     link: str
     payload: str
@@ -35,11 +36,12 @@ class NLPResult:
         status: Ipopt's ``return_status`` (or :data:`CONSTANT_INFEASIBLE` / :data:`NO_CONTACTS`
             when Ipopt was not run).
         x: configuration variables, shape=(n,) (joints [rad], positions [m], quaternions).
-        z: the full decision vector (x, wrench scales s, forces, slacks), for warm restarts.
+        z: the full decision vector (x, wrench scales s, forces, slacks), shape=(layout.n,), for warm restarts.
         q: every joint [rad], shape=(nq,); poses: per payload (position [m] (3,), quaternion wxyz (4,)).
-        objective: final objective value; s: wrench scale per payload; q1_lower_bound:
-            max(s/√d − |w|, 0) per payload (certified Q1 bound for the smooth contacts, see
-            ``formulations/optimal.md``); sigma: σ = s/√d − sqrt(|w|² + δ²) itself (may be < 0).
+        objective: final objective value; s: wrench scale per payload, shape=(J,) (J payloads);
+            q1_lower_bound: max(s/√d − |w|, 0) per payload, shape=(J,) (certified Q1 bound for the
+            smooth contacts, see ``formulations/optimal.md``); sigma: σ = s/√d − sqrt(|w|² + δ²)
+            itself, shape=(J,) (may be < 0).
         contacts: the active contacts (for ``free_contacts``: those chosen by the solver).
         iterations: Ipopt iterations (summed over phases); wall_time [s] of the whole call.
         residuals: max bound violation per named block, plus ``"q_lim"`` (the configuration
@@ -72,4 +74,5 @@ class NLPResult:
 
     @property
     def max_residual(self) -> float:
+        """The largest entry of ``residuals`` (0 when empty; nan when Ipopt did not run)."""
         return max(self.residuals.values(), default=0.0)

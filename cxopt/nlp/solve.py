@@ -72,6 +72,7 @@ class NLP:
     # ------------------------------------------------------------------ inspection
     @property
     def layout(self):
+        """The programme's :class:`~cxopt.nlp.blocks.Layout`: named blocks (``m`` rows) and variable groups (``n``)."""
         return self.problem.layout
 
     @property
@@ -82,6 +83,7 @@ class NLP:
 
     @property
     def block_names(self) -> list[str]:
+        """Names of the constraint blocks, in row order (``"self[thumb]"``, ``"payload[thumb|ball]"``...)."""
         return list(self.layout.blocks)
 
     def block(self, name: str):

@@ -117,10 +117,12 @@ class SymbolicPoint:
     # ------------------------------------------------------------------ variables
     @property
     def n(self) -> int:
+        """Number of configuration variables, the length of ``x``."""
         return len(self.variables)
 
     @cached_property
     def names(self) -> list[str]:
+        """The variables' names in ``x`` order (joint names, ``ball.x``, ``box.qw``...)."""
         return [v.name for v in self.variables]
 
     def quaternion_indices(self, payload: str) -> list[int]:
@@ -147,6 +149,7 @@ class SymbolicPoint:
         return self._centres[link]
 
     def radii(self, link: str) -> np.ndarray:
+        """Radii [m] of the link's spheres, shape=(k,), in the order of :meth:`centres`."""
         return self.spheres[link].radii
 
     def close_sphere_pairs(self, a: str, b: str) -> list[tuple[int, int]]:
@@ -233,6 +236,8 @@ class SymbolicPoint:
         return ca.mtimes(R, R0), ca.mtimes(R, t0) + t
 
     def obstacle_sd(self, k: int, p_world, gradient: bool = True):
+        """Smooth signed distance [m] of obstacle ``k`` at world points ``p_world`` (3, N): (sd (1, N),
+        ∇ in the root frame (3, N) or None without ``gradient``)."""
         R, t = self.obstacle_pose(k)
         return self.shape_sd(("obstacle", k), self.instance.obstacles[k].shape, R, t, p_world, gradient=gradient)
 

@@ -80,6 +80,9 @@ class Attempt:
     ``verified`` and the ``reasons`` it failed (empty when verified), exact ``quality``, and the
     ``grasp`` record (always present: failed attempts carry ``verification.passed = False``);
     ``verify_time`` [s]: the exact checks and contact loads (a refinement solve is in ``time``);
+    ``start_score``: the warm start's ranking score, the exact Q of its near-contacts (:class:`WarmStart`);
+    ``configuration``: the solution's :class:`~cxopt.configuration.Configuration` (after any
+    refinement; the one verified and recorded in ``grasp``);
     ``duplicate_of``: the start whose grasp this one repeats (then not ``verified``)."""
 
     index: int
@@ -116,6 +119,7 @@ class SolveReport:
 
     @property
     def verified_fraction(self) -> float:
+        """Verified attempts over all attempts, in [0, 1] (duplicates count as not verified; 0 without attempts)."""
         return sum(a.verified for a in self.attempts) / len(self.attempts) if self.attempts else 0.0
 
 
@@ -140,6 +144,7 @@ class Pipeline:
 
     @cached_property
     def starts(self) -> list[WarmStart]:
+        """The warm starts, best score first (built on first use; at most ``n_starts``, fewer when fewer are found)."""
         t0 = time.perf_counter()
         self.warm_starter = WarmStarter(self.instance, self.warm_start_settings)
         ws = self.warm_starter.starts(self.n_starts, self.seed)
@@ -148,6 +153,7 @@ class Pipeline:
 
     @cached_property
     def nlp(self):
+        """The compiled :class:`~cxopt.nlp.solve.NLP` of the instance and formulation (built on first use)."""
         t0 = time.perf_counter()
         nlp = build_nlp(self.instance, self.formulation_name, jit=self.jit)
         self.timings["build"] = time.perf_counter() - t0
@@ -155,14 +161,17 @@ class Pipeline:
 
     @cached_property
     def verifier(self) -> Verifier:
+        """The exact-geometry :class:`~cxopt.sets.verify.Verifier` of the instance (built once)."""
         return Verifier(self.instance)
 
     @cached_property
     def pregrasp_checker(self) -> PregraspChecker:
+        """The pregrasp poses' exact tests, sharing the verifier's contact finder and sets."""
         return PregraspChecker(self.instance, self.verifier.finder, self.verifier.sets)
 
     @cached_property
     def space(self) -> CXSpace:
+        """The instance's CX-space: maps a warm start's ``x`` shape=(dim,) to a configuration."""
         return CXSpace(self.instance)
 
     def _check(self, res):

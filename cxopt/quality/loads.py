@@ -98,7 +98,8 @@ def grasp_matrix(points, center, *, torque_scale: float | None = None) -> np.nda
 
 
 def gravity_wrench(mass: float, gravity=(0.0, 0.0, -9.81)) -> np.ndarray:
-    """Weight of a payload applied at its centre, shape=(6,): ``[m g; 0]`` [N; N m]."""
+    """Weight of a payload applied at its centre, shape=(6,): ``[m g; 0]`` [N; N m], from ``mass``
+    [kg] ≥ 0 and ``gravity`` [m/s²] shape=(3,), in gravity's frame (the hand root frame's in cxopt)."""
     mass = _nonnegative(mass, "mass", "[kg]")
     try:
         g = np.asarray(gravity, dtype=float)

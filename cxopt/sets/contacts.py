@@ -38,6 +38,7 @@ class LinkDistance:
     normal: np.ndarray         # payload outward unit normal, shape=(3,)
 
     def contact(self, payload_name: str) -> Contact:
+        """This distance as a grasp record's :class:`~cxopt.grasp.Contact` with payload ``payload_name``."""
         return Contact(link=self.link, object=payload_name, point=[float(v) for v in self.point],
                        normal=[float(v) for v in self.normal], signed_distance=float(self.distance))
 

@@ -35,6 +35,7 @@ class QualityAtLeast(CXSet):
 
     @property
     def measure(self) -> str:
+        """The instance's quality measure: ``"q1"`` (6-D wrenches) or ``"q1_forces"`` (forces only)."""
         return self.instance.quality_measure
 
     def depends_on(self, space) -> list[int]:
@@ -42,8 +43,8 @@ class QualityAtLeast(CXSet):
 
     def wrenches(self, found: list[LinkDistance], centers: list[np.ndarray] | None = None) -> list[np.ndarray]:
         """Primitive wrenches per payload (:func:`~cxopt.quality.q1.primitive_wrenches` of its
-        contacts, shape=(N·m, d); shape=(0, d) without contacts); ``centers`` [m] the payloads'
-        centres of mass, the torque references (at the nominal poses if None)."""
+        contacts, shape=(N·m, d); shape=(0, d) without contacts); ``centers``: per payload its centre
+        of mass shape=(3,) [m] in the hand root frame, the torque reference (at the nominal pose if None)."""
         inst = self.instance
         d = 3 if self.measure == "q1_forces" else 6
         out = []
@@ -71,7 +72,7 @@ class QualityAtLeast(CXSet):
         return float(min(q1_upper_bound(W, self._directions) for W in wrenches))
 
     def of_contacts(self, found: list[LinkDistance], centers: list[np.ndarray] | None = None) -> float:
-        """Q of given contacts; ``centers`` [m] the payloads' centres of mass (nominal if None)."""
+        """Q of given contacts; ``centers``: per payload its centre of mass shape=(3,) [m] (nominal if None)."""
         return self.of_wrenches(self.wrenches(found, centers))
 
     def value(self, cfg) -> float:

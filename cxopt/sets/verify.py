@@ -38,6 +38,7 @@ class Verification:
     touching: list[LinkDistance] = field(default_factory=list)
 
     def to_dict(self) -> dict:
+        """``passed``, ``max_penetration`` [m] and ``reasons`` (a grasp record's ``verification`` starts from them)."""
         return {"passed": self.passed, "max_penetration": self.max_penetration, "reasons": list(self.reasons)}
 
 

@@ -75,6 +75,7 @@ class HoldResult:
     wall_time: float = 0.0
 
     def to_dict(self) -> dict:
+        """Every field by name; ``directions`` as direction -> {displacement [m], rotation_deg, passed}."""
         d = asdict(self)
         d["directions"] = {r.direction: {"displacement": r.displacement, "rotation_deg": r.rotation_deg,
                                          "passed": r.passed} for r in self.directions}

@@ -110,6 +110,7 @@ class HoldParams:
     max_rotation_deg: float = 15.0
 
     def to_dict(self) -> dict:
+        """Every field by name, in the units above (``cxopt validate`` writes it as JSON)."""
         return asdict(self)
 
 

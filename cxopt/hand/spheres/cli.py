@@ -75,6 +75,8 @@ def report(hands: Sequence[str] = ("utah_mit", "allegro", "parametric_3x3"),
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m cxopt.hand.spheres``: print the :func:`report` of ``--hands``, or with ``--report``
+    write it to ``--out`` (default ``results/sphere_sets.md``); returns 0."""
     parser = OneLineParser(prog="python -m cxopt.hand.spheres",
                                      description="Sphere-set approximations of hand collision geometry.")
     parser.add_argument("--report", action="store_true", help="write the markdown report")
