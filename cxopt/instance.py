@@ -149,8 +149,12 @@ class Instance:
         return [f for f, js in self.finger_free_joints().items() if js]
 
     def payload(self, name: str) -> Payload:
-        """The payload named ``name`` (StopIteration if there is none)."""
-        return next(p for p in self.payloads if p.name == name)
+        """The payload named ``name`` (an :class:`InstanceError` naming the payloads if none is)."""
+        found = next((p for p in self.payloads if p.name == name), None)
+        if found is None:
+            raise InstanceError(self.name, "payload", f"no payload {name!r}; payloads: "
+                                                      f"{', '.join(p.name for p in self.payloads)}")
+        return found
 
     def torque_length(self, payload: Payload) -> float:
         """Q1's torque scale L [m] for ``payload``: the instance's ``torque_scale``, else the

@@ -184,3 +184,11 @@ def test_a_configuration_checks_its_joints_and_poses(paper, q, poses, key):
     q = paper.q_nominal if q is None else (np.full(paper.hand.nq, q) if np.isscalar(q) else q)
     with pytest.raises(InputError, match=f"<input>: {key}: "):
         Configuration(paper, q, poses)
+
+
+def test_an_unknown_payload_name_is_one_instance_error(paper):
+    from cxopt.errors import InstanceError
+
+    assert paper.payload("ball").name == "ball"
+    with pytest.raises(InstanceError, match="no payload 'cube'; payloads: ball"):
+        paper.payload("cube")
