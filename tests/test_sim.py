@@ -778,3 +778,25 @@ def test_stats_and_versus_refuse_a_grasp_tested_twice_and_another_schema(tmp_pat
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and f"{bad}: {key}: " in err[0]
     assert stats.main([str(one)]) == 0 and "held 1 of 1" in capsys.readouterr().out
+
+
+def test_hold_stats_finds_grasp_files_named_from_where_validate_ran(good, tmp_path, monkeypatch):
+    """A validate file names its grasp files as ``cxopt validate`` was given them, from where it
+    ran (``results/physics/x.jsonl`` from a repository's root): found from another folder too, by
+    the validate file's parents (the stats of the committed pages failed outside the root)."""
+    from cxopt.sim.stats import hold_stats
+
+    root = tmp_path / "repo"
+    (root / "results" / "physics").mkdir(parents=True)
+    good = copy.deepcopy(good)
+    good.quality = {**good.quality, "value": 0.3}
+    write_grasps(root / "results" / "physics" / "g.jsonl", [good])
+    record = {"index": 0, "instance": good.instance, "verified": True, "passed": True, "status": "held"}
+    doc = {"schema": "cxopt.validate/1", "files": [{"file": "results/physics/g.jsonl", "records": [record]}]}
+    (root / "results" / "physics" / "v.json").write_text(json.dumps(doc))
+    monkeypatch.chdir(tmp_path)
+    assert hold_stats(root / "results" / "physics" / "v.json").q_held == [0.3]
+    doc["files"][0]["file"] = "results/physics/none.jsonl"
+    (root / "results" / "physics" / "w.json").write_text(json.dumps(doc))
+    with pytest.raises(ResultFileError, match=r"files\[0\]\.file: grasp file 'results/physics/none.jsonl' not found"):
+        hold_stats(root / "results" / "physics" / "w.json")

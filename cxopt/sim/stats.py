@@ -109,6 +109,19 @@ def records(entry: dict, n_grasps: int, path: Path, where: str) -> list[dict]:
     return out
 
 
+def _grasp_file(named: Path, validate_file: Path, key: str) -> Path:
+    """A grasp file as ``cxopt validate`` was given it (a path from where it ran): itself when
+    absolute or found from here, else from the validate file's folder or one of its parents (the
+    folder it ran in, e.g. the repository root for ``results/physics/validate.json``)."""
+    if named.is_absolute() or named.is_file():
+        return named
+    for folder in (validate_file.parent, *validate_file.resolve().parent.parents):
+        if (folder / named).is_file():
+            return folder / named
+    raise ResultFileError(validate_file, key, f"grasp file {str(named)!r} not found from here, nor from "
+                                              f"{validate_file.parent} or a folder above it")
+
+
 def hold_stats(validate_file: str | Path) -> HoldStats:
     """:class:`HoldStats` of a ``cxopt validate --out`` file; :class:`ResultFileError` on bad input."""
     path = Path(validate_file)
@@ -116,9 +129,7 @@ def hold_stats(validate_file: str | Path) -> HoldStats:
     for n, entry in enumerate(_validate_doc(path)):
         where = f"files[{n}]"
         named = usable_path(entry["file"], ResultFileError, path, f"{where}.file")
-        # as cxopt validate was given it: from where it ran, else from the validate file's folder
-        grasp_file = named if named.is_absolute() or named.is_file() else path.parent / named
-        grasps = read_grasps(grasp_file)       # its quality.value and max_penetration: numbers or null
+        grasps = read_grasps(_grasp_file(named, path, f"{where}.file"))   # quality.value, max_penetration: numbers or null
         best: dict[str, tuple[float, bool]] = {}
         for r in records(entry, len(grasps), path, where):
             g = grasps[r["index"]]
