@@ -481,3 +481,23 @@ def test_solver_bench_writes_a_page_only_when_asked(tmp_path, monkeypatch, capsy
     assert bench.main(["no_such_instance"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 2 and "nope" in err and "no_such_instance" in err
+
+
+def test_free_contacts_choose_then_polish_and_verify():
+    """``free_contacts`` (contacts.choose = "both"): a complementarity solve picks the contacts,
+    then a fixed-contact solve polishes them; the chosen links touch and carry force, and the
+    point verifies on exact geometry (the paper instance's start 2, where the solver moves the
+    index contact from the distal to the medial link)."""
+    from cxopt.configuration import Configuration
+    from cxopt.pipeline.run import Pipeline
+    from cxopt.sets.verify import Verifier
+
+    p = Pipeline("paper_utah_mit_sphere", "free_contacts", 6, 0)
+    w = p.starts[2]
+    r = p.nlp.solve(p.space.point(w.x), contacts=w.contacts)
+    assert [ph["phase"] for ph in r.phases] == ["complementarity", "fixed"]
+    assert r.success and r.iterations == sum(ph["iterations"] for ph in r.phases)
+    assert r.contacts and all(abs(c.distance) < 1e-6 and c.normal_force > 0 for c in r.contacts)
+    assert {c.link for c in r.contacts} != {d.link for d in w.contacts}          # a contact moved
+    v = Verifier(p.instance).verify(Configuration(p.instance, r.q, r.poses))
+    assert v.passed, v.reasons
