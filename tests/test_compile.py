@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 
 import casadi as ca
@@ -78,6 +79,41 @@ def test_a_compilation_is_announced_once(monkeypatch, tmp_path):
     assert build_nlp(inst, "optimal", jit=True, cache=False).compiled.jit
     assert build_nlp(inst, "optimal", jit=True, cache=False).compiled.jit      # from the disk cache
     assert len(lines) == 1 and "compiling" in lines[0] and str(tmp_path) in lines[0]
+
+
+@needs_cc
+def test_a_damaged_library_in_the_cache_is_compiled_again(monkeypatch, tmp_path):
+    """A truncated or altered library in the cache is compiled again (loading a truncated one
+    killed the process with SIGBUS); one cached without its digest is checked as an ELF file."""
+    from cxopt.instance import load_instance
+    from cxopt.nlp.build import build_nlp
+
+    lines = []
+    monkeypatch.setattr(comp, "COMPILE_NOTICE", lines.append)
+    monkeypatch.setattr(comp, "cache_dir", lambda: tmp_path)
+    inst = load_instance("paper_utah_mit_sphere")
+    assert build_nlp(inst, "optimal", jit=True, cache=False).compiled.jit
+    (lib,) = tmp_path.glob("nlp_*.so")
+    whole = lib.read_bytes()
+
+    def put(data: bytes) -> None:     # a new file, as a damaged copy would be: the loaded one stays mapped
+        (tmp_path / "new").write_bytes(data)
+        os.replace(tmp_path / "new", lib)
+
+    assert comp._whole_library(lib) and (tmp_path / (lib.name + ".sha256")).is_file()
+    put(whole[: len(whole) // 2])                                    # truncated
+    assert not comp._whole_library(lib)
+    (tmp_path / (lib.name + ".sha256")).unlink()                     # and no digest: the ELF check
+    assert not comp._whole_library(lib)
+    put(whole)
+    assert comp._whole_library(lib)                                  # whole, without its digest
+    put(whole[: len(whole) // 2])
+    nlp = build_nlp(inst, "optimal", jit=True, cache=False)
+    assert nlp.compiled.jit and len(lines) == 2 and lib.read_bytes() == whole
+    flipped = bytearray(whole)
+    flipped[len(whole) // 3] ^= 0xFF                                 # altered, its digest kept
+    put(bytes(flipped))
+    assert not comp._whole_library(lib)
 
 
 @needs_cc

@@ -221,3 +221,27 @@ def test_pruning_finds_the_pairs_a_full_search_finds():
         want = sorted(map(tuple, np.argwhere(gap.min(axis=0) < threshold).tolist()))
         assert sorted(close_pairs(ca_, ra, cb, rb, threshold)) == want
         assert 0 < len(want) or threshold == 0.0
+
+
+def test_a_damaged_sphere_cache_is_computed_again(monkeypatch, tmp_path):
+    """Truncated cache files of the sphere sets (the NLP's, and the covers they are made of) are
+    misses, not errors (a truncated .npz was a BadZipFile traceback)."""
+    import cxopt.hand.spheres.sets as cover_sets
+    import cxopt.nlp.spheres as nlp_spheres
+    from cxopt import paths
+    from cxopt.hand.library import load_hand
+
+    monkeypatch.setenv("CXOPT_CACHE_DIR", str(tmp_path))
+    assert paths.cache_dir("spheres").parent == tmp_path
+    cover_sets._cover_cached.cache_clear()
+    hand = load_hand("utah_mit")
+    first = nlp_spheres.nlp_sphere_sets(hand)
+    files = sorted(tmp_path.glob("spheres/*.npz"))
+    assert files
+    for f in files:
+        f.write_bytes(f.read_bytes()[: f.stat().st_size // 2])
+    cover_sets._cover_cached.cache_clear()
+    again = nlp_spheres.nlp_sphere_sets(hand)
+    assert list(again) == list(first)
+    for lk in first:
+        np.testing.assert_array_equal(again[lk].centers, first[lk].centers)

@@ -223,7 +223,7 @@ def _compiled_functions(nlp: dict, curvature) -> dict[str, ca.Function]:
     """f, g and the derivative oracles as compiled C (disk cache), by CasADi's names
     (:data:`COMPILED`)."""
     lib = cache_dir() / f"nlp_{_cache_key(nlp, curvature)}.so"
-    if not lib.is_file():
+    if not _whole_library(lib):
         funcs = _oracles(nlp, curvature)
         size = sum(fn.n_instructions() for fn in funcs)
         if size > JIT_MAX_INSTRUCTIONS:
@@ -240,6 +240,25 @@ def _compiled_functions(nlp: dict, curvature) -> dict[str, ca.Function]:
         _compile(sources, lib)
     fd = {"enable_fd": True}    # f and g: see _external_programme
     return {name: ca.external(name, str(lib), fd if name in ("nlp_f", "nlp_g") else {}) for name in COMPILED}
+
+
+def _whole_library(lib: Path) -> bool:
+    """``lib`` is in the cache and whole: the SHA-256 it was written with (``<lib>.sha256``) or,
+    for a library cached without one, an ELF file at least as long as its section headers say.
+    A truncated or damaged library is compiled again: loading one kills the process (SIGBUS)."""
+    try:
+        data = lib.read_bytes()
+    except OSError:
+        return False
+    digest = lib.with_name(lib.name + ".sha256")
+    try:
+        return digest.read_text().strip() == hashlib.sha256(data).hexdigest()
+    except OSError:
+        pass
+    if len(data) < 64 or data[:4] != b"\x7fELF" or data[4] != 2 or data[5] != 1:   # 64-bit little-endian
+        return False
+    shoff, shentsize, shnum = int.from_bytes(data[40:48], "little"), data[58] | data[59] << 8, data[60] | data[61] << 8
+    return shoff + shentsize * shnum <= len(data)
 
 
 def _cache_key(nlp: dict, curvature) -> str:
@@ -279,6 +298,8 @@ def _compile(sources: dict[str, str], lib: Path) -> None:
             list(pool.map(run, jobs))
         out = Path(tmp) / "nlp.so"
         run([cc, "-shared", *objects, "-o", str(out), "-lm"])
-        tmp_lib = lib.with_suffix(f".{os.getpid()}.tmp")
+        tmp_lib, tmp_digest = lib.with_suffix(f".{os.getpid()}.tmp"), lib.with_suffix(f".{os.getpid()}.sha256.tmp")
         shutil.copyfile(out, tmp_lib)
+        tmp_digest.write_text(hashlib.sha256(tmp_lib.read_bytes()).hexdigest() + "\n")
+        os.replace(tmp_digest, lib.with_name(lib.name + ".sha256"))
         os.replace(tmp_lib, lib)

@@ -48,7 +48,7 @@ def nlp_sphere_sets(hand, error: float = 0.002, fine: float = 0.0005) -> dict[st
     if path.is_file():
         try:
             return _load(path, hand)
-        except (OSError, ValueError, KeyError):
+        except Exception:  # noqa: BLE001 - any unreadable entry (truncated, another format) is a miss
             pass
     links = [lk for lk in hand.links if lk in hand.link_geometries]
     caps = [lk for lk in links if _capsule_like(hand, lk)]

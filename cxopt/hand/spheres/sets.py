@@ -83,7 +83,7 @@ def _disk_load(path: Path):
     try:
         with np.load(path) as z:
             return {k: z[k] for k in z.files}
-    except (OSError, ValueError, KeyError):
+    except Exception:  # noqa: BLE001 - any unreadable entry (truncated, another format) is a miss
         return None
 
 
