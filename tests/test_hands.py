@@ -315,6 +315,13 @@ _UTAH_SPEC = (DATA / "utah_mit" / "utah_mit.toml").read_text()
      "fingers.thumb", "must be a list of link names"),
     ('thumb = ["thumb_roll_link", "thumb_proximal", "thumb_medial", "thumb_distal", "thumb_tip"]', 'thumb = [1, 2]',
      "fingers.thumb", "must be a list of link names"),
+    # fingers that share links (a traceback in the solve's self-collision pairs) or hang below another
+    ('thumb = ["thumb_roll_link", "thumb_proximal", "thumb_medial", "thumb_distal", "thumb_tip"]',
+     'thumb = ["thumb_roll_link", "thumb_proximal", "thumb_medial", "thumb_distal", "thumb_tip"]\nextra = ["thumb_tip"]',
+     "fingers.extra", "link 'thumb_tip' is already in finger thumb"),
+    ('thumb = ["thumb_roll_link", "thumb_proximal", "thumb_medial", "thumb_distal", "thumb_tip"]',
+     'thumb = ["thumb_roll_link", "thumb_proximal"]\nthumb_end = ["thumb_medial", "thumb_distal", "thumb_tip"]',
+     "fingers.thumb_end", "its first link 'thumb_medial' hangs below finger thumb's link 'thumb_proximal'"),
     ("contact_links = ", "contact_links = []", "contact_links", "is empty: give at least one link name"),
     ("contact_links = ", 'contact_links = ["", "palm"]', "contact_links", "must be a list of link names"),
     ('name = "utah_mit"', "name = 3", "name", "must be a non-empty string"),

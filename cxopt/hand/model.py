@@ -261,6 +261,7 @@ class HandModel:
                 if self.chain(links[-1])[-len(links):] != links:
                     raise HandError(spec.source, f"fingers.{fname}", "links must be a chain, palm side first")
                 fingers.append(self._finger(fname, links))
+            self._check_disjoint(spec.fingers)
             return fingers
         children = {}
         for c, p in self._tree.parent.items():
@@ -275,6 +276,21 @@ class HandModel:
             if own and self.movable_joints_to(leaf):
                 fingers.append(self._finger(own[0], own))
         return fingers
+
+    def _check_disjoint(self, fingers: dict[str, list[str]]) -> None:
+        """Fingers of a spec share no link, and none hangs below another's links (its joints and
+        self-collision pairs would be another finger's): a :class:`HandError` naming the finger."""
+        owner: dict[str, str] = {}
+        for fname, links in fingers.items():
+            for lk in links:
+                if lk in owner:
+                    raise HandError(self.spec.source, f"fingers.{fname}", f"link {lk!r} is already in finger {owner[lk]}")
+                owner[lk] = fname
+        for fname, links in fingers.items():
+            above = next((lk for lk in reversed(self.chain(links[0])[:-1]) if lk in owner), None)   # the nearest
+            if above is not None:
+                raise HandError(self.spec.source, f"fingers.{fname}", f"its first link {links[0]!r} hangs below "
+                                f"finger {owner[above]}'s link {above!r}: a finger starts at the palm side")
 
     def _finger(self, name: str, links: list[str]) -> Finger:
         joints = self.movable_joints_to(links[-1])
