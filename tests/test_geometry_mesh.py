@@ -176,6 +176,16 @@ def test_mesh_errors_name_the_key(files, name, params, key):
     assert e.value.key == key and e.value.path == "inst.toml"
 
 
+def test_a_mesh_without_volume_is_one_error_and_no_warning(tmp_path, recwarn):
+    """Two faces of one triangle: closed and consistently wound, but no volume. The error, and no
+    numpy warning before it (trimesh divided by the zero volume)."""
+    (tmp_path / "flat.obj").write_text("v 0 0 0\nv 0.01 0 0\nv 0 0.01 0\nf 1 2 3\nf 1 3 2\n")
+    with np.errstate(all="warn"), pytest.raises(GeometryError, match="encloses no volume") as e:
+        make_shape("mesh", {"file": str(tmp_path / "flat.obj")}, "inst.toml")
+    assert e.value.key == "file"
+    assert not [w for w in recwarn if issubclass(w.category, RuntimeWarning)]
+
+
 def test_ycb_mesh():
     d = ycb_dir()
     if d is None or not (d / "014_lemon.obj").is_file():

@@ -28,21 +28,24 @@ def _load(path: Path, scale: np.ndarray, source: str):
     usable_path(path, GeometryError, source, "file")
     if not path.is_file():
         raise GeometryError(source, "file", f"no such mesh file: {path}")
-    try:
-        mesh = trimesh.load(str(path), force="mesh", process=True)
-    except Exception as exc:  # trimesh raises many types on bad input
-        raise GeometryError(source, "file", f"unreadable mesh {path}: {exc}") from None
-    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        raise GeometryError(source, "file", f"no triangles in {path}")
-    mesh = trimesh.Trimesh(np.asarray(mesh.vertices, dtype=float) * scale, np.asarray(mesh.faces), process=True)
-    mesh.merge_vertices(merge_tex=True, merge_norm=True)
-    mesh.remove_unreferenced_vertices()
-    if not mesh.is_watertight:
-        raise GeometryError(source, "file", f"mesh {path.name} is not watertight (its signed distance is undefined)")
-    if not mesh.is_winding_consistent:
-        raise GeometryError(source, "file", f"mesh {path.name} has inconsistent face winding")
-    if abs(mesh.volume) <= 1e-15:
-        raise GeometryError(source, "file", f"mesh {path.name} encloses no volume")
+    # degenerate faces (zero area) or no volume make trimesh divide by zero: no warning line
+    # before the one error line (e.g. a mesh that encloses no volume)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        try:
+            mesh = trimesh.load(str(path), force="mesh", process=True)
+        except Exception as exc:  # trimesh raises many types on bad input
+            raise GeometryError(source, "file", f"unreadable mesh {path}: {exc}") from None
+        if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+            raise GeometryError(source, "file", f"no triangles in {path}")
+        mesh = trimesh.Trimesh(np.asarray(mesh.vertices, dtype=float) * scale, np.asarray(mesh.faces), process=True)
+        mesh.merge_vertices(merge_tex=True, merge_norm=True)
+        mesh.remove_unreferenced_vertices()
+        if not mesh.is_watertight:
+            raise GeometryError(source, "file", f"mesh {path.name} is not watertight (its signed distance is undefined)")
+        if not mesh.is_winding_consistent:
+            raise GeometryError(source, "file", f"mesh {path.name} has inconsistent face winding")
+        if abs(mesh.volume) <= 1e-15:
+            raise GeometryError(source, "file", f"mesh {path.name} encloses no volume")
     if mesh.volume < 0:
         mesh.invert()
     return mesh
