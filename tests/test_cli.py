@@ -387,6 +387,24 @@ def test_solve_says_what_check_says_before_solving(tmp_path, capsys):
     assert err[0].startswith(f"cxopt solve: warning: {frozen}: payloads[0].radius") and len(err) == 2
 
 
+def test_solve_of_a_payload_out_of_reach_warns_and_says_what_it_did_not_write(tmp_path, capsys):
+    """A ball 0.5 m away: ``check``'s out-of-reach warning first, no start, no empty table, exit
+    1, and the ``--out`` file is named as not written (none is)."""
+    from cxopt.instance import load_instance
+
+    far = tmp_path / "far.toml"
+    far.write_text(load_instance("paper_utah_mit_sphere").path.read_text()
+                   .replace("position = [0.05, 0.0, 0.05]", "position = [0.5, 0.0, 0.05]"))
+    out = tmp_path / "g.json"
+    assert main(["solve", str(far), "--starts", "2", "--out", str(out)]) == 1
+    captured = capsys.readouterr()
+    (err,) = captured.err.splitlines()
+    assert err.startswith(f"cxopt solve: warning: {far}: payloads[0].position: payload ball stays at least ")
+    assert "0 starts (of 2 asked: the warm starter found no sample near contact)" in captured.out
+    assert "Ipopt status" not in captured.out
+    assert captured.out.rstrip().endswith(f"; nothing written to {out}") and not out.exists()
+
+
 @pytest.mark.parametrize("argv, says", [
     (["solve", "--starts", "two"], "cxopt solve: error: argument --starts/-k: invalid int value: 'two'"),
     (["show", "g.jsonl", "--out", "g.png", "--index", "x"], "cxopt show: error: argument --index"),

@@ -297,6 +297,57 @@ def test_the_hand_extent_encloses_its_geometry_at_neutral(name):
     assert 0.1 < hand.extent < 0.3                                   # a hand, in metres
 
 
+def _farthest_at(hand, q) -> float:
+    data, gdata = hand.model.createData(), pin.GeometryData(hand.collision_model)
+    pin.updateGeometryPlacements(hand.model, data, hand.collision_model, gdata, q)
+    return max(_farthest_point(g.geometry, gdata.oMg[i]) for i, g in enumerate(hand.collision_model.geometryObjects))
+
+
+@pytest.mark.parametrize("name", ["utah_mit", "allegro", "parametric_3x3"])
+def test_the_reach_bound_holds_at_every_configuration(name):
+    """``HandModel.reach_bound`` (``cxopt check``'s out-of-reach warning): no collision shape
+    gets farther from the root at 500 random configurations within the URDF limits (frozen
+    joints moved too) nor at the neutral one; and it is of the hand's size (within 1.4 × the
+    farthest sample: the bound ignores the revolute joints' limits, so a thumb that may only
+    bend inwards counts as bending outwards too)."""
+    from cxopt.hand.library import load_hand
+
+    hand = load_hand(name)
+    rng = np.random.default_rng(0)
+    lo, hi = hand.model.lowerPositionLimit, hand.model.upperPositionLimit
+    samples = [lo + (hi - lo) * rng.random(hand.nq) for _ in range(500)] + [np.clip(np.zeros(hand.nq), lo, hi)]
+    farthest = max(_farthest_at(hand, q) for q in samples)
+    assert hand.extent <= hand.reach_bound and farthest <= hand.reach_bound <= 1.4 * farthest
+
+
+def test_the_reach_bound_counts_a_prismatic_joint_stroke(tmp_path):
+    """A slider of 50 mm stroke under a revolute finger: the bound grows by the stroke, and the
+    slider's far end is within it."""
+    from cxopt.hand.model import HandModel
+    from cxopt.hand.spec import HandSpec
+
+    limit = '<limit lower="0" upper="1.5" effort="5" velocity="3"/>'
+    urdf = f"""<robot name="h">
+  <link name="palm"><collision><origin xyz="0 0 -0.01" rpy="0 0 0"/><geometry><box size="0.02 0.02 0.01"/></geometry></collision></link>
+  <joint name="j0" type="{{kind}}"><parent link="palm"/><child link="slide"/><axis xyz="1 0 0"/>{{slide}}</joint>
+  <link name="slide"><collision><geometry><sphere radius="0.005"/></geometry></collision></link>
+  <joint name="j1" type="revolute"><parent link="slide"/><child link="prox"/><origin xyz="0 0 0.01"/><axis xyz="0 1 0"/>{limit}</joint>
+  <link name="prox"><collision><origin xyz="0 0 0.02" rpy="0 0 0"/><geometry><cylinder radius="0.007" length="0.03"/></geometry></collision></link>
+  <joint name="j2" type="revolute"><parent link="prox"/><child link="dist"/><origin xyz="0 0 0.04" rpy="0 0 0"/><axis xyz="0 1 0"/>{limit}</joint>
+  <link name="dist"><collision><geometry><sphere radius="0.008"/></geometry></collision></link>
+</robot>"""
+    bounds = {}
+    for kind, slide in [("prismatic", '<limit lower="-0.01" upper="0.05" effort="5" velocity="3"/>'),
+                        ("revolute", limit)]:
+        path = tmp_path / f"{kind}.urdf"
+        path.write_text(urdf.format(kind=kind, slide=slide))
+        hand = HandModel(HandSpec(name="h", urdf=path))
+        bounds[kind] = hand.reach_bound
+        q = np.array([0.05, 0.0, 0.0]) if kind == "prismatic" else np.zeros(3)
+        assert _farthest_at(hand, q) <= hand.reach_bound
+    assert bounds["prismatic"] == pytest.approx(bounds["revolute"] + 0.05)
+
+
 # ---------------------------------------------------------------------------- bad hand specs
 _UTAH_SPEC = (DATA / "utah_mit" / "utah_mit.toml").read_text()
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -13,7 +14,10 @@ import pytest
 from cxopt.errors import HandError, InputError, InstanceError
 from cxopt.instance import load_instance, shipped_instances
 from cxopt.pipeline.overlap import fixed_links, overlaps
+from cxopt.pipeline.reach import out_of_reach
 from cxopt.pipeline.sizes import implausible_sizes
+
+DATA = Path(__file__).resolve().parents[1] / "cxopt" / "hand" / "data"
 
 REQUIRED = ["paper_utah_mit_sphere", "utah_mit_sphere", "utah_mit_box", "allegro_sphere", "allegro_box",
             "allegro_cylinder", "allegro_mesh", "allegro_sphere_table", "allegro_two_spheres"]
@@ -288,7 +292,55 @@ def test_a_mesh_in_millimetres_names_its_scale_and_is_sized_about_its_centroid(w
 
 @pytest.mark.parametrize("name", sorted(shipped_instances()))
 def test_no_shipped_size_is_implausible(name):
-    assert implausible_sizes(load_instance(name)) == []
+    inst = load_instance(name)
+    assert implausible_sizes(inst) == [] and out_of_reach(inst) == []
+
+
+def test_a_mass_in_grams_is_a_warning_naming_its_key(write_toml):
+    path = write_toml(BASE + "mass = 150\n")                              # 150 g written as 150
+    (w,) = implausible_sizes(load_instance(path))
+    assert w == (f"{path}: payloads[0].mass: payload ball weighs 150 kg, more than 20 kg: "
+                 "masses are in kilograms")
+    assert implausible_sizes(load_instance(write_toml(BASE + "mass = 19.5\n"))) == []
+
+
+def test_a_hand_in_millimetres_is_a_warning_naming_its_urdf(write_toml, tmp_path):
+    """A URDF whose lengths are millimetres written as metres: the hand reaches ~100 m."""
+    from cxopt.hand.library import load_hand
+
+    text = (DATA / "utah_mit" / "utah_mit.urdf").read_text()
+    scaled = re.sub(r'(xyz|size)="([^"]+)"', lambda m: f'{m[1]}="' + " ".join(
+        f"{1000 * float(v):g}" for v in m[2].split()) + '"', text)
+    scaled = re.sub(r'(radius|length)="([^"]+)"', lambda m: f'{m[1]}="{1000 * float(m[2]):g}"', scaled)
+    (tmp_path / "mm.urdf").write_text(scaled)
+    spec = (DATA / "utah_mit" / "utah_mit.toml").read_text()
+    spec = re.sub(r'^urdf = .*$', 'urdf = "mm.urdf"', spec, flags=re.M)
+    (tmp_path / "mm.toml").write_text(spec)
+    assert load_hand(tmp_path / "mm.toml").extent > 100
+    path = write_toml(BASE.replace('hand = "allegro"', f'hand = "{tmp_path / "mm.toml"}"')
+                      .replace('free = ["joint_1.0", "joint_13.0"]', 'free = ["index_medial"]')
+                      .replace("[0.06, 0.0, 0.07]", "[60, 0, 70]"))
+    warnings = implausible_sizes(load_instance(path))
+    assert any(w.startswith(f"{tmp_path / 'mm.urdf'}: hand ") and "more than 2 m: URDF lengths are in metres" in w
+               for w in warnings)
+
+
+@pytest.mark.parametrize("position, free, says", [
+    ("[0.5, 0.0, 0.07]", "", "stays at least 0.4749 m from the hand's root and"),
+    ("[0.5, 0.0, 0.07]", 'free = ["x"]\nposition_lower = [0.4, -0.1, 0]\nposition_upper = [0.6, 0.1, 0.1]',
+     "stays at least 0.3761 m from the hand's root within its position bounds"),
+])
+def test_a_payload_out_of_reach_is_a_warning_naming_its_position(write_toml, position, free, says):
+    path = write_toml(BASE.replace("[0.06, 0.0, 0.07]", position) + free + "\n")
+    (w,) = out_of_reach(load_instance(path))
+    assert w.startswith(f"{path}: payloads[0].position: payload ball ") and says in w
+    assert "no link of hand allegro reaches beyond 0.2249 m: no contact is possible" in w
+
+
+def test_a_payload_within_reach_of_its_bounds_is_silent(write_toml):
+    """Out of reach at its nominal position, but its x bounds come back to the hand."""
+    free = 'free = ["x"]\nposition_lower = [0.0, -0.1, 0]\nposition_upper = [0.6, 0.1, 0.1]\n'
+    assert out_of_reach(load_instance(write_toml(BASE.replace("[0.06, 0.0, 0.07]", "[0.5, 0.0, 0.07]") + free))) == []
 
 
 def test_an_instance_by_relative_path_finds_its_relative_mesh(monkeypatch):

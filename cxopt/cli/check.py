@@ -7,6 +7,7 @@ import sys
 
 from ..instance import load_instance
 from ..pipeline.overlap import overlaps
+from ..pipeline.reach import out_of_reach
 from ..pipeline.sizes import implausible_sizes
 
 
@@ -15,9 +16,10 @@ def register(sub):
                        description="Validate an instance (a shipped name or a TOML path) and describe it. A "
                        "payload whose pose is frozen deeper than the penetration tolerance inside the palm "
                        "(a link no free joint moves) is an error; a free one that deep at its nominal "
-                       "position and every corner of its bounds is a warning. So is a payload or obstacle "
-                       "size that looks like a wrong unit (sizes are in metres): below 1 mm, or far larger "
-                       "than the hand.")
+                       "position and every corner of its bounds is a warning. So is a payload that no link "
+                       "can reach, a payload or obstacle size that looks like a wrong unit (sizes are in "
+                       "metres: below 1 mm, or far larger than the hand), a payload mass above 20 kg "
+                       "(masses are in kilograms) and a hand reaching more than 2 m.")
     p.add_argument("instance", help="shipped instance name or path to a .toml file")
     return p
 
@@ -56,14 +58,15 @@ def warn(command: str, lines) -> None:
 
 
 def screen(inst, command: str) -> list[str]:
-    """Say on stderr which sizes look like a wrong unit, raise the first payload-in-the-palm
-    :class:`~cxopt.errors.InstanceError`, and return the overlap warnings (``cxopt check`` prints
+    """Say on stderr which sizes and masses look like a wrong unit, raise the first
+    payload-in-the-palm :class:`~cxopt.errors.InstanceError`, and return the overlap and
+    out-of-reach warnings (``cxopt check`` prints
     them after its description, ``cxopt solve`` at once)."""
     warn(command, implausible_sizes(inst))   # first: a wrong unit may be why a payload overlaps the palm
     errors, warnings = overlaps(inst)
     if errors:
         raise errors[0]
-    return warnings
+    return warnings + out_of_reach(inst)
 
 
 def run(args) -> int:

@@ -67,18 +67,22 @@ def run(args) -> int:
             "attempts": [{k: v for k, v in vars(a).items() if k not in ("grasp", "configuration")}
                          for a in report.attempts]}, indent=1))
         return 0 if report.grasps else 1
-    fewer = (f" (of {args.starts} asked: the warm starter found no more distinct samples near contact)"
-             if 0 < len(report.attempts) < args.starts else "")
+    fewer = ""
+    if len(report.attempts) < args.starts:
+        fewer = (f" (of {args.starts} asked: the warm starter found "
+                 f"{'no more distinct samples' if report.attempts else 'no sample'} near contact)")
     print(f"instance {inst.name} (CX dim {inst.cx_dim}), formulation {report.formulation}, "
           f"{len(report.attempts)} starts{fewer}, seed {report.seed}")
-    print(format_table(["start", "Ipopt status", "iter", "ms", "verified", "Q", "reasons"], _attempt_rows(report)))
+    if report.attempts:
+        print(format_table(["start", "Ipopt status", "iter", "ms", "verified", "Q", "reasons"], _attempt_rows(report)))
     details = _reasons(report)
     if details:
         print(details)
     t = report.timings
     print("time: " + ", ".join(f"{k.replace('_', ' ')} {v:.2f} s" for k, v in t.items()))
     if not report.grasps:
-        print(f"no verified grasp{': ' + report.note if report.note else ''}")
+        print(f"no verified grasp{': ' + report.note if report.note else ''}"
+              f"{f'; nothing written to {args.out}' if args.out else ''}")
         return 1
     rows = []
     for k, g in enumerate(report.grasps):

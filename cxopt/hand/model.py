@@ -328,6 +328,31 @@ class HandModel:
             reach = max(reach, float(np.linalg.norm(centre)) + float(g.geometry.aabb_radius))
         return reach
 
+    @cached_property
+    def reach_bound(self) -> float:
+        """A bound [m] on the distance from the root link's origin of any point of any collision
+        geometry at *any* configuration within the joint limits (frozen joints included at any
+        value): along each geometry's chain the joint offsets' lengths, a prismatic joint's
+        largest |limit|, then the geometry's bounding sphere (triangle inequality; a revolute
+        joint turns about its own origin, so it moves no later offset's length). The revolute
+        joints' limits are not used, so it may exceed the true reach: 0.207 against ~0.150 m on
+        the Utah/MIT hand, whose thumb would have to bend outwards. ``cxopt check`` warns of a
+        payload beyond it (:mod:`cxopt.pipeline.reach`)."""
+        model, reach = self.model, 0.0
+        along = [0.0] * model.njoints                    # the bound at each joint's origin
+        for i in range(1, model.njoints):
+            step = float(np.linalg.norm(model.jointPlacements[i].translation))
+            jm = model.joints[i]
+            if jm.shortname().startswith(("JointModelP", "JointModelPrismatic")):
+                lo, hi = model.lowerPositionLimit[jm.idx_q], model.upperPositionLimit[jm.idx_q]
+                step += max(abs(float(lo)), abs(float(hi)))
+            along[i] = along[model.parents[i]] + step
+        for g in self.collision_model.geometryObjects:
+            g.geometry.computeLocalAABB()
+            centre = g.placement.act(np.asarray(g.geometry.aabb_center, dtype=float))
+            reach = max(reach, along[g.parentJoint] + float(np.linalg.norm(centre)) + float(g.geometry.aabb_radius))
+        return reach
+
     def _contact_links(self) -> list[str]:
         if self.spec.contact_links is None:
             return [lk for lk in self.links if lk in self.link_geometries]
