@@ -12,7 +12,8 @@ from cxopt.instance import load_instance
 from cxopt.nlp import NLPResult, SymbolicPoint, build_nlp
 from cxopt.nlp.build import nominal_x
 from cxopt.nlp.solve import CONSTANT_INFEASIBLE, NO_CONTACTS
-from cxopt.sets import PayloadCollision, instance_sets
+from cxopt.sets import (FingerPairCollision, FingerSelfCollision, ObstacleCollision, PayloadCollision,
+                        PayloadPayloadCollision, instance_sets)
 
 CONTACTS = [("thumb_proximal", "ball"), ("index_distal", "ball")]
 START = np.radians([10.0, 20.0, 70.0, 75.0])
@@ -244,12 +245,35 @@ def test_offsets_shift_distance_rows(paper_nlp):
         paper_nlp.solve(START, offsets={("thumb_proximal", "cube"): 1e-3})
 
 
-def test_smooth_sets_agree_with_nlp_rows(paper_nlp, paper):
-    sym = paper_nlp.problem.sym
-    f_nlp = ca.Function("a", [sym.x], [paper_nlp.block("payload[thumb|ball]").expr])
-    s = next(s for s in instance_sets(paper) if isinstance(s, PayloadCollision) and s.part == "thumb")
-    f_set = ca.Function("b", [sym.x], [s.smooth(sym)])
-    assert np.allclose(np.array(f_nlp(START)), np.array(f_set(START)))
+def test_collision_blocks_are_the_sets_own_rows(paper_nlp, paper, rich):
+    """Each collision set's NLP block is its ``CXSet.rows`` (the builder adds only bounds): the
+    same labels, less the rows that are constant in the instance, and the same values at random
+    points; payload, self-collision, obstacle and payload-pair sets, on two instances."""
+    kinds = (PayloadCollision, FingerSelfCollision, FingerPairCollision, ObstacleCollision, PayloadPayloadCollision)
+    rng = np.random.default_rng(4)
+    seen = set()
+    for inst, nlp in ((paper, paper_nlp), (rich, build_nlp(rich, "optimal", jit=False))):
+        sym = nlp.problem.sym
+        X = [np.array([rng.uniform(v.lower, v.upper) if np.isfinite(v.upper - v.lower) else rng.normal(0, 0.3)
+                       for v in sym.variables]) for _ in range(3)]
+        for s in instance_sets(inst):
+            if not isinstance(s, kinds):
+                continue
+            rows = s.rows(sym)
+            constant = {c.label for c in nlp.layout.constants if c.block == s.name}
+            keep = [i for i, label in enumerate(rows.labels) if label not in constant]
+            if not keep:
+                assert s.name not in nlp.block_names
+                continue
+            block = nlp.block(s.name)
+            assert block.labels == [rows.labels[i] for i in keep]
+            f_nlp = ca.Function("a", [sym.x], [block.expr])
+            f_set = ca.Function("b", [sym.x], [rows.expr[keep]])
+            for x in X:
+                assert np.array_equal(np.array(f_nlp(x)), np.array(f_set(x)))
+            assert np.array_equal(np.array(f_set(X[0])), np.array(ca.Function("c", [sym.x], [s.smooth(sym)])(X[0]))[keep])
+            seen.add(type(s))
+    assert seen == set(kinds)
 
 
 def test_infeasible_is_reported_by_status(write_toml):

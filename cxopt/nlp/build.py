@@ -19,7 +19,7 @@ import casadi as ca
 import numpy as np
 
 from ..sets import (FingerPairCollision, FingerSelfCollision, ObstacleCollision,
-                    PayloadCollision, PayloadPayloadCollision, QualityAtLeast, hand_parts, instance_sets)
+                    PayloadCollision, PayloadPayloadCollision, QualityAtLeast, instance_sets)
 from . import rows as R
 from .blocks import Block, Layout, VarGroup
 from .compile import make_solver
@@ -123,9 +123,10 @@ def assemble(instance, form: Formulation, slots: int | None = None) -> Problem:
             penalised.append(b)
         return b
 
+    # each collision set's own smooth rows (CXSet.rows); the bounds are the formulation's
     for s in instance_sets(instance):
         if isinstance(s, PayloadCollision):
-            rows = R.payload_rows(sym, s.links, s.payload)
+            rows = s.rows(sym)
             # links that may not touch keep clear of the verifier's contact band
             clear = 1.1 * th.contact_tolerance
             add(s.name, rows, np.array([0.0 if lk in hand.contact_links else clear for lk in rows.labels]),
@@ -133,7 +134,7 @@ def assemble(instance, form: Formulation, slots: int | None = None) -> Problem:
             for lk in rows.labels:
                 payload_rows[(lk, s.payload)] = (s.name, lk)
         elif isinstance(s, (FingerSelfCollision, FingerPairCollision)) and form.self_collision != "off":
-            rows = R.self_rows(sym, s.link_pairs)
+            rows = s.rows(sym)
             b = add(s.name, rows, th.self_margin + np.array(rows.extra), INF, form.self_collision,
                     curvature=sm.clearance_curvature)
             if b is not None:
@@ -143,18 +144,18 @@ def assemble(instance, form: Formulation, slots: int | None = None) -> Problem:
                     c.lb = c.value - 1e-4
                     relaxed.append((c.block, c.label, c.lb))
         elif isinstance(s, ObstacleCollision) and form.obstacles != "off":
-            k = list(instance.obstacles).index(s.obstacle)
-            rows = R.obstacle_rows(sym, hand_parts(hand)[s.part], k)
+            rows = s.rows(sym)
             # the sphere sets' error as margin: the exact links then clear the obstacle
             add(s.name, rows, np.array(rows.extra), INF, form.obstacles, curvature=sm.clearance_curvature)
         elif isinstance(s, PayloadPayloadCollision) and form.obstacles != "off":
             # payloads keep apart by more than the contact band (their contact carries no force here)
-            add(s.name, R.payload_pair_rows(sym, s.a, s.b), 1.1 * th.contact_tolerance, INF, form.obstacles,
+            add(s.name, s.rows(sym), 1.1 * th.contact_tolerance, INF, form.obstacles,
                 curvature=sm.clearance_curvature)
         elif isinstance(s, QualityAtLeast) and form.quality == "constraint":
-            # σ_j ≥ Q_min (the set's smooth form is Q_min − σ_j ≤ 0); Q_min is a bound, set per solve
+            # σ_j ≥ Q_min, the set's rows Q_min − σ_j ≤ 0 with Q_min as a bound set per solve
             add(s.name, R.Rows.of([sur.value(j) for j in range(J)], [p.name for p in instance.payloads]), q_min, INF)
-        # JointLimits: variable bounds; NearSingularity: per contact slot, below
+        # JointLimits: variable bounds; NearSingularity: per contact slot (the bound candidate's
+        # contact-Jacobian measure, the set's rows per slot), below
     sym.save_pruning()
     if form.singularity == "hard":
         add("singular", sur.singularity_rows(th.singularity_min), -INF, INF)  # lb = 0 for used slots

@@ -1,4 +1,4 @@
-"""Smooth forms of the CX-space sets (what ``CXSet.smooth`` returns), one function per set kind.
+"""Smooth forms of the CX-space sets (what ``CXSet.rows`` returns), one function per set kind.
 
 Every function returns :class:`Rows`: a column g with the sets' sign convention (g ≤ 0 in every row
 inside an intersection set, in some row inside a union set: :mod:`cxopt.sets.base`) and one label per row. Distances are soft minima over

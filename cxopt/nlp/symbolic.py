@@ -5,7 +5,7 @@ free position components [m] and, when its rotation is free, a quaternion [w, x,
 norm is a constraint row of the NLP, ``quaternion[<payload>]``). Frozen joints and frozen pose
 components enter as constants, so every expression depends only on what is free.
 
-This is the ``sym`` that :meth:`cxopt.sets.base.CXSet.smooth` receives. All geometry is in the
+This is the ``sym`` that :meth:`cxopt.sets.base.CXSet.rows` receives. All geometry is in the
 hand root frame, lengths in metres.
 """
 
@@ -69,7 +69,7 @@ class SymbolicPoint:
         spheres: link -> :class:`~cxopt.hand.spheres.SphereSet` (the smooth hand geometry).
         primitives: link -> exact shapes (:mod:`cxopt.nlp.linkshapes`).
         tau: soft-min temperature [m].
-        quality: set by the NLP builder to its surrogate (read by ``QualityAtLeast.smooth``).
+        quality: set by the NLP builder to its surrogate (read by ``QualityAtLeast.rows``).
         taps: :class:`~cxopt.nlp.taps.Taps`, the mesh spline reads: expressions that read a mesh
             hold their data symbols, so functions of them are made by ``taps.close``.
     """

@@ -2,9 +2,13 @@
 
 Each set knows which CX coordinates it depends on (the paper's dimensional decomposition,
 sec. IV), gives an exact binary test on exact geometry (``contains``, used by the grid baseline
-and by verification) and a smooth CasADi expression (``smooth``, used by the NLP).
+and by verification) and a smooth CasADi expression (``rows``, the column with one label per row;
+``smooth``, the column alone). The NLP builder (:func:`cxopt.nlp.build.assemble`) takes each
+collision set's ``rows`` as its constraint block and chooses the bounds; the quality and
+near-singularity sets it writes per contact slot and with Q_min as a per-solve bound, from the
+same surrogate and contact-Jacobian functions (``formulations/optimal.md``).
 
-Sign convention of ``smooth``: a column g(x), one row per link, link pair or condition. A set
+Sign convention of ``rows``: a column g(x), one row per link, link pair or condition. A set
 that is an intersection of its rows (joint limits, quality) is g ≤ 0 in every row inside and
 g > 0 in some row outside. A set of what a grasp must avoid (collisions, near-singularity) is the
 union of its links', pairs' or contacts' rows: inside is g ≤ 0 in *some* row, outside g > 0 in
@@ -20,6 +24,7 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:  # pragma: no cover
     from ..configuration import Configuration
     from ..cxspace import CXSpace
+    from ..nlp.rows import Rows
 
 
 class CXSet(ABC):
@@ -37,5 +42,10 @@ class CXSet(ABC):
         """Exact binary inclusion test of a CX point (exact URDF and payload geometry)."""
 
     @abstractmethod
+    def rows(self, sym) -> "Rows":
+        """Smooth CasADi column g of a symbolic CX point ``sym`` (the module's sign convention),
+        one label per row (:class:`cxopt.nlp.rows.Rows`)."""
+
     def smooth(self, sym):
-        """Smooth CasADi column g of a symbolic CX point ``sym`` (the module's sign convention)."""
+        """The column g of :meth:`rows` alone, SX shape=(m, 1)."""
+        return self.rows(sym).expr

@@ -35,7 +35,7 @@ class JointLimits(CXSet):
         Q = np.asarray(Q, dtype=float)
         return np.all((Q >= hand.lower - self.tol) & (Q <= hand.upper + self.tol), axis=1)
 
-    def smooth(self, sym):
+    def rows(self, sym):
         """[lower − θ; θ − upper] [rad] per free joint (the NLP uses variable bounds)."""
         from ..nlp.rows import joint_limit_rows
-        return joint_limit_rows(sym).expr
+        return joint_limit_rows(sym)

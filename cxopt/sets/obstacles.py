@@ -37,10 +37,11 @@ class ObstacleCollision(CXSet):
         M = cfg.obstacle_placement(self.k)
         return self.pairs.place(cfg.data, [M]).any_collision()
 
-    def smooth(self, sym):
-        """Smooth signed distance [m] of each of the part's links to the obstacle (cxopt.nlp.rows)."""
+    def rows(self, sym):
+        """Smooth signed distance [m] of each of the part's links to the obstacle, labelled by link,
+        with the links' sphere-set error bounds (:func:`cxopt.nlp.rows.obstacle_rows`)."""
         from ..nlp.rows import obstacle_rows
-        return obstacle_rows(sym, hand_parts(self.instance.hand)[self.part], self.k).expr
+        return obstacle_rows(sym, hand_parts(self.instance.hand)[self.part], self.k)
 
 
 class PayloadPayloadCollision(CXSet):
@@ -65,10 +66,10 @@ class PayloadPayloadCollision(CXSet):
         return bool(self._f(cfg.payload_placement(self.a), cfg.payload_placement(self.b),
                             coal.CollisionRequest(), res))
 
-    def smooth(self, sym):
-        """Smooth signed distance [m] between the two payloads (cxopt.nlp.rows)."""
+    def rows(self, sym):
+        """Smooth signed distance [m] between the two payloads (:func:`cxopt.nlp.rows.payload_pair_rows`)."""
         from ..nlp.rows import payload_pair_rows
-        return payload_pair_rows(sym, self.a, self.b).expr
+        return payload_pair_rows(sym, self.a, self.b)
 
 
 __all__ = ["ObstacleCollision", "PayloadPayloadCollision"]

@@ -37,7 +37,8 @@ class PayloadCollision(CXSet):
         """Smallest signed distance [m] of the part to the payload (negative: penetration)."""
         return self.pairs.place(cfg.data, [cfg.payload_placement(self.payload)]).min_distance()
 
-    def smooth(self, sym):
-        """Smooth signed distance [m] of each of the part's links to the payload (cxopt.nlp.rows)."""
+    def rows(self, sym):
+        """Smooth signed distance [m] of each of the part's links to the payload, labelled by link
+        (:func:`cxopt.nlp.rows.payload_rows`)."""
         from ..nlp.rows import payload_rows
-        return payload_rows(sym, self.links, self.payload).expr
+        return payload_rows(sym, self.links, self.payload)

@@ -85,9 +85,9 @@ class QualityAtLeast(CXSet):
         q = self.value(cfg)
         return q > 0.0 and q >= self.q_min
 
-    def smooth(self, sym):
+    def rows(self, sym):
         """Q_min − σ_j per payload, σ_j the NLP surrogate's certified Q1 bound (needs ``sym.quality``,
         set by cxopt.nlp.build)."""
         if sym.quality is None:
             raise ValueError("the quality set's smooth form needs the NLP's surrogate (sym.quality)")
-        return sym.quality.quality_rows(self.q_min).expr
+        return sym.quality.quality_rows(self.q_min)

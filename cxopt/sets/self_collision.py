@@ -51,10 +51,11 @@ class _SelfSet(CXSet):
         """Smallest signed distance [m] over the set's link pairs."""
         return self.pairs.place(cfg.data).min_distance()
 
-    def smooth(self, sym):
-        """Smooth gap [m] per link pair (cxopt.nlp.rows.self_rows; sphere-set error not included)."""
+    def rows(self, sym):
+        """Smooth gap [m] per link pair, labelled ``a|b``, with the pairs' sphere-set error bounds
+        (:func:`cxopt.nlp.rows.self_rows`; not included in the gap)."""
         from ..nlp.rows import self_rows
-        return self_rows(sym, self.link_pairs).expr
+        return self_rows(sym, self.link_pairs)
 
 
 class FingerSelfCollision(_SelfSet):

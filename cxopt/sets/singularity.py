@@ -103,9 +103,9 @@ class NearSingularity(CXSet):
     def contains(self, cfg) -> bool:
         return self.measure(cfg) <= self.d_min
 
-    def smooth(self, sym):
+    def rows(self, sym):
         """d_s² − d_min² per (contact link of the finger, payload) at its smooth contact point."""
         from ..nlp.rows import singularity_rows
         contacts = [(lk, j) for j in range(len(self.instance.payloads)) for lk in self.finger.links
                     if lk in self.instance.hand.contact_links and lk in sym.spheres]
-        return singularity_rows(sym, contacts, self.d_min).expr
+        return singularity_rows(sym, contacts, self.d_min)
