@@ -60,6 +60,12 @@ def test_shipped_formulations_load_and_have_their_page():
     # a linear solver Ipopt knows but cannot load here: every solve Invalid_Option
     ('[ipopt]\nlinear_solver = "pardiso"\n', "ipopt.linear_solver"),
     ('[ipopt_retry]\nlinear_solver = "pardiso"\n', "ipopt_retry.linear_solver"),
+    # the warm starter's draws at a fixed pose: a whole number from 1 to 10⁶
+    ('[warm_start]\nfixed_pose_combinations = 0\n', "warm_start.fixed_pose_combinations"),
+    ('[warm_start]\nfixed_pose_combinations = 100.5\n', "warm_start.fixed_pose_combinations"),
+    ('[warm_start]\nfixed_pose_combinations = "2048"\n', "warm_start.fixed_pose_combinations"),
+    ('[warm_start]\nfixed_pose_combinations = 10000000\n', "warm_start.fixed_pose_combinations"),
+    ('[warm_start]\nposes = 4\n', "warm_start.poses"),
 ])
 def test_bad_files_name_file_and_key(tmp_path, text, key):
     path = tmp_path / "bad.toml"
@@ -80,7 +86,8 @@ def test_missing_and_unparsable(tmp_path):
 
 def test_weights_do_not_change_the_compiled_key():
     base = load_formulation("optimal")
-    other = dataclasses.replace(base, weights=dataclasses.replace(base.weights, force=0.5), ipopt={"tol": 1e-4})
+    other = dataclasses.replace(base, weights=dataclasses.replace(base.weights, force=0.5), ipopt={"tol": 1e-4},
+                                fixed_pose_combinations=2048)
     assert other.key == base.key
     assert dataclasses.replace(base, self_collision="off").key != base.key
 
@@ -89,7 +96,8 @@ def test_the_settings_key_has_every_setting_and_no_label():
     base = load_formulation("optimal")
     for changed in (dataclasses.replace(base, weights=dataclasses.replace(base.weights, force=0.5)),
                     dataclasses.replace(base, ipopt={**base.ipopt, "tol": 1e-4}),
-                    dataclasses.replace(base, quality_floor=0.02), dataclasses.replace(base, self_collision="off")):
+                    dataclasses.replace(base, quality_floor=0.02), dataclasses.replace(base, self_collision="off"),
+                    dataclasses.replace(base, fixed_pose_combinations=2048)):
         assert changed.settings_key != base.settings_key
     labels = dataclasses.replace(base, name="other", description="", path=None)
     assert labels.settings_key == base.settings_key

@@ -13,6 +13,7 @@ import pytest
 from cxopt.cli import main
 from cxopt.grasp import read_grasps, write_grasps
 from cxopt.instance import load_instance
+from cxopt.nlp.formulation import load_formulation
 from cxopt.pipeline import WarmStarter, run
 from cxopt.pipeline.warmstart import WarmStartSettings
 from cxopt.quality import q1
@@ -375,6 +376,26 @@ def test_refinement_rounds_are_bounded(paper):
     assert len(calls) == 1 + REFINE_ROUNDS
     assert calls[0] is None and all(c is not None for c in calls[1:])
     assert a.grasp.solver["refinements"] == REFINE_ROUNDS
+
+
+def test_a_formulation_sets_the_draws_at_a_fixed_pose():
+    """``adequate``'s ``[warm_start] fixed_pose_combinations`` (2048): on the paper instance (the
+    ball's pose fixed) its pipeline's starts are the best of 2048 draws, every one in force
+    closure (those of ``optimal``, of 128 draws: 12 of 16 not); a free pose keeps its draws."""
+    from cxopt.pipeline import Pipeline
+
+    assert load_formulation("optimal").fixed_pose_combinations is None
+    assert load_formulation("adequate").fixed_pose_combinations == 2048
+    s = WarmStartSettings(fixed_pose_combinations=2048)
+    assert s.combinations(1, fixed=True) == 2048 and s.combinations(1) == s.combinations_per_pose == 128
+    assert s.combinations(2, fixed=True) == 4 * 2048
+    paper = load_instance("paper_utah_mit_sphere")
+    adequate, optimal = Pipeline(paper, "adequate", 16, 0), Pipeline(paper, "optimal", 16, 0)
+    assert adequate.warm_start_settings.fixed_pose_combinations == 2048
+    assert all(w.score > 0.0 for w in adequate.starts)
+    assert sum(w.score > 0.0 for w in optimal.starts) == 4
+    given = Pipeline(paper, "adequate", 16, 0, warm_start=WarmStartSettings())
+    assert given.warm_start_settings.fixed_pose_combinations is None          # given settings replace it
 
 
 def test_two_payload_starts_give_each_payload_three_contacts():

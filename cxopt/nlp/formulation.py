@@ -25,6 +25,7 @@ SET_MODES = ("hard", "penalty", "off")
 SINGULARITY_MODES = ("hard", "barrier", "off")
 QUALITY_MODES = ("objective", "constraint", "off")
 HESSIANS = ("exact", "limited-memory")
+MAX_FIXED_POSE_COMBINATIONS = 1_000_000   # a draw costs ~0.3 ms (exact distances and quality): 10⁶ take ~5 min
 # the linear solvers of CasADi's Ipopt: mumps and spral built in; HSL's need its library (libhsl,
 # not on PyPI or Debian) at run time, else the first solve ends Invalid_Option, which cxopt reports
 # as this file's error; pardiso is left out (without its library CasADi's Ipopt crashed)
@@ -114,13 +115,16 @@ class Formulation:
     # over ipopt / ipopt_retry in a programme that reads a mesh (its spline through taps)
     ipopt_mesh: dict = field(default_factory=dict)
     ipopt_retry_mesh: dict = field(default_factory=dict)
+    # the warm starter's draws at a fixed payload pose (None: as at each sampled free pose)
+    fixed_pose_combinations: int | None = None
 
     @property
     def key(self) -> str:
         """Content hash of what shapes the compiled programme (weights and Ipopt options are
         solve-time parameters): two formulations with the same key share a compiled NLP."""
         d = self._settings()
-        for k in ("weights", "ipopt", "ipopt_retry", "ipopt_mesh", "ipopt_retry_mesh", "quality_floor"):
+        for k in ("weights", "ipopt", "ipopt_retry", "ipopt_mesh", "ipopt_retry_mesh", "quality_floor",
+                  "fixed_pose_combinations"):
             d.pop(k)
         d["smoothing"].pop("complementarity")
         return _content_hash(d)
@@ -128,7 +132,7 @@ class Formulation:
     @property
     def settings_key(self) -> str:
         """Content hash of every setting, :attr:`key`'s and the solve-time ones (weights,
-        ``quality_floor``, Ipopt options): two formulations with the same settings key give the
+        ``quality_floor``, Ipopt options, the warm start's ``fixed_pose_combinations``): two formulations with the same settings key give the
         same grasps. ``name``, ``description`` and ``path`` are labels, not settings."""
         return _content_hash(self._settings())
 
@@ -185,13 +189,15 @@ def load_formulation(name_or_path: "str | Path | Formulation") -> Formulation:
     path = resolve_formulation_path(name_or_path)
     top = Table(load_toml(path, FormulationError), path, "", FormulationError)
     top.allow("name", "description", "contacts", "sets", "objective", "weights", "smoothing", "ipopt", "ipopt_retry",
-               "ipopt_mesh", "ipopt_retry_mesh")
+               "ipopt_mesh", "ipopt_retry_mesh", "warm_start")
     contacts = top.table("contacts", {})
     contacts.allow("choose")
     sets = top.table("sets", {})
     sets.allow("payload", "self", "obstacles", "singularity", "quality")
     objective = top.table("objective", {})
     objective.allow("quality_floor")
+    warm = top.table("warm_start", {})
+    warm.allow("fixed_pose_combinations")
     d = Formulation("", None, "")
     w = _weights(top.table("weights", {}))
     s = _smoothing(top.table("smoothing", {}))
@@ -206,7 +212,8 @@ def load_formulation(name_or_path: "str | Path | Formulation") -> Formulation:
         quality_floor=objective.num("quality_floor", d.quality_floor, nonnegative=True),
         weights=w, smoothing=s, ipopt=_ipopt(top.table("ipopt", {})),
         ipopt_retry=_ipopt(top.table("ipopt_retry", dict(RETRY_DEFAULT))),
-        ipopt_mesh=_ipopt(top.table("ipopt_mesh", {})), ipopt_retry_mesh=_ipopt(top.table("ipopt_retry_mesh", {})))
+        ipopt_mesh=_ipopt(top.table("ipopt_mesh", {})), ipopt_retry_mesh=_ipopt(top.table("ipopt_retry_mesh", {})),
+        fixed_pose_combinations=_whole(warm, "fixed_pose_combinations", 1, MAX_FIXED_POSE_COMBINATIONS))
     if form.quality == "off" and form.free_contacts:
         top.fail("contacts.choose", f"{form.contacts!r} chooses contacts by their forces, which "
                                     "sets.quality = \"off\" leaves out: choose \"warm_start\"")
@@ -226,6 +233,18 @@ def _objective_terms(form: Formulation) -> list[str]:
           "penalty": "penalty" in (form.payload, form.self_collision, form.obstacles) and w.penalty > 0,
           "complementarity": form.free_contacts and form.quality != "off" and w.complementarity > 0}
     return [k for k, v in on.items() if v]
+
+
+def _whole(t: Table, key: str, lo: int, hi: int) -> int | None:
+    """A whole number from ``lo`` to ``hi`` at ``key``, or None when the key is absent."""
+    from ..values import whole_number_problem
+
+    if key not in t.data:
+        return None
+    problem = whole_number_problem(t.data[key], lo, hi)
+    if problem:
+        t.fail(key, problem)
+    return int(t.data[key])
 
 
 def _weights(t: Table) -> Weights:

@@ -133,12 +133,15 @@ class Pipeline:
                  starts: int = 8, seed: int = 0,
                  *, warm_start: WarmStartSettings | None = None, jit: bool | None = None):
         self.n_starts, self.seed = check_starts_seed(starts, seed)      # before any work
-        check_linear_solvers(load_formulation(formulation))              # a bad file fails here too
+        form = load_formulation(formulation)
+        check_linear_solvers(form)                                       # a bad file fails here too
         self.instance = as_instance(instance)
         if warm_start is not None and not isinstance(warm_start, WarmStartSettings):
             raise InputError(None, "warm_start", f"must be a WarmStartSettings or None, got {type(warm_start).__name__}")
         use_jit(jit)                                                     # a bad value fails here too
         self.formulation_name = formulation
+        if warm_start is None:     # the formulation's (its [warm_start]), else the defaults
+            warm_start = WarmStartSettings(fixed_pose_combinations=form.fixed_pose_combinations)
         self.warm_start_settings, self.jit = warm_start, jit
         self.timings: dict[str, float] = {}
 
@@ -353,7 +356,8 @@ def run(instance: Instance | str | os.PathLike, formulation: str | os.PathLike |
             says why when it finds none).
         seed: seed of the warm starts' random samples, a whole number ≥ 0; the same seed gives
             the same starts and grasps.
-        warm_start: settings of the warm starter (default :class:`WarmStartSettings`).
+        warm_start: settings of the warm starter (default: :class:`WarmStartSettings` with the
+            formulation's ``[warm_start]`` ``fixed_pose_combinations``; given, they replace both).
         jit: compile the NLP's functions to C (None: the ``CXOPT_JIT`` environment variable,
             default on).
 

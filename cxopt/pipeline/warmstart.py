@@ -51,7 +51,10 @@ class WarmStartSettings:
 
     ``combinations_per_pose`` is for one payload; with J payloads it is multiplied by
     ``payload_factor`` ** (J − 1): a random combination gives every payload the three contacts
-    force closure needs less often the more payloads share the fingers."""
+    force closure needs less often the more payloads share the fingers.
+    ``fixed_pose_combinations``: the draws instead when every payload's pose is fixed (one pose
+    is sampled, not ``poses``); None: ``combinations_per_pose``. A formulation sets it
+    (``[warm_start]``, e.g. ``adequate``'s 2048: the 16 poses' draws, all at the one pose)."""
 
     poses: int = 16
     samples_per_finger: int = 256
@@ -59,10 +62,15 @@ class WarmStartSettings:
     payload_factor: int = 4
     inner: float = 0.004
     outer: float = 0.012
+    fixed_pose_combinations: int | None = None
 
-    def combinations(self, n_payloads: int) -> int:
-        """Combinations of finger samples drawn per payload pose."""
-        return self.combinations_per_pose * self.payload_factor ** max(n_payloads - 1, 0)
+    def combinations(self, n_payloads: int, fixed: bool = False) -> int:
+        """Combinations of finger samples drawn per payload pose (``fixed``: at the one pose of
+        payloads whose poses are all fixed)."""
+        per_pose = self.combinations_per_pose
+        if fixed and self.fixed_pose_combinations is not None:
+            per_pose = self.fixed_pose_combinations
+        return per_pose * self.payload_factor ** max(n_payloads - 1, 0)
 
 
 def _sobol(dim: int, n: int, rng: np.random.Generator) -> np.ndarray:
@@ -194,7 +202,7 @@ class WarmStarter:
             deep = near is None or any(self._near(x_pose, self.finger_links[f]) is None
                                        for f in self.fingers if f not in touching and self.finger_links[f])
             self.blocked.append(self._deepest(x_pose, near, idle) if deep else None)
-            for _ in range(s.combinations(n_payloads)):
+            for _ in range(s.combinations(n_payloads, fixed=not self.pose_idx)):
                 x = x_pose.copy()
                 contacts = list(palm)
                 for f in touching:
