@@ -38,6 +38,22 @@ def test_allegro_ball_starts_verify_under_both_formulations():
         assert r["distinct"] >= 1 and r["best_q"] > 0
 
 
+def test_paper_instance_adequate_starts_converge_and_verify():
+    """On the paper's instance (its ball's pose fixed) `adequate`'s starts are the best of 2048
+    draws (``adequate.md``, "Warm starts at a fixed payload pose"): every start converges, ≥ 10
+    of the 16 are verified (12 when measured; the others duplicates of grasps already returned);
+    both formulations' median local solves printed against the issue's 5 ms."""
+    from cxopt.pipeline.bench import bench, to_markdown
+
+    rows = bench(["paper_utah_mit_sphere"], STARTS, SEED, formulations=("optimal", "adequate"))
+    print("\n" + to_markdown(rows, f"bench(['paper_utah_mit_sphere'], {STARTS}, {SEED}, optimal, adequate)"))
+    opt, adq = rows
+    print(f"median local solve: adequate {adq['median_ms']:.2f} ms (goal 5 ms), optimal {opt['median_ms']:.1f} ms")
+    assert adq["statuses"] == ["Solve_Succeeded"], adq
+    assert adq["verified"] >= 10 and adq["best_q"] > 0.2, adq
+    assert opt["best_q"] >= adq["best_q"]             # the optimum against the nearest adequate grasps
+
+
 def test_paper_instance_solver_reaches_the_grids_best_verified_quality():
     """On the paper's instance the solver's best verified Q1 is at least the grid baseline's best
     verified one at every resolution up to 90 values a coordinate (5108 survivors there); the
