@@ -103,6 +103,18 @@ def test_the_settings_key_has_every_setting_and_no_label():
     assert labels.settings_key == base.settings_key
 
 
+def test_an_unset_warm_start_key_leaves_the_settings_key_as_before_it_existed():
+    """``fixed_pose_combinations`` unset (``optimal``, ``free_contacts``) is not hashed: their
+    settings keys, and so the batch files' content digests, are those of before the key."""
+    from cxopt.nlp.formulation import _content_hash
+
+    for name in ("optimal", "free_contacts"):
+        form = load_formulation(name)
+        before = {k: v for k, v in dataclasses.asdict(form).items()
+                  if k not in ("path", "name", "description", "fixed_pose_combinations")}
+        assert form.fixed_pose_combinations is None and form.settings_key == _content_hash(before)
+
+
 def test_retry_options(tmp_path):
     assert load_formulation("optimal").ipopt_retry["mu_strategy"] == "monotone"
     path = tmp_path / "noretry.toml"

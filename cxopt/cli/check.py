@@ -58,7 +58,7 @@ def warn(command: str, lines) -> None:
 
 
 def screen(inst, command: str) -> list[str]:
-    """Say on stderr which sizes and masses look like a wrong unit, raise the first
+    """Say on stderr which sizes, masses and hand reaches look like a wrong unit, raise the first
     payload-in-the-palm :class:`~cxopt.errors.InstanceError`, and return the overlap and
     out-of-reach warnings (``cxopt check`` prints
     them after its description, ``cxopt solve`` at once)."""

@@ -125,7 +125,7 @@ class Formulation:
         d = self._settings()
         for k in ("weights", "ipopt", "ipopt_retry", "ipopt_mesh", "ipopt_retry_mesh", "quality_floor",
                   "fixed_pose_combinations"):
-            d.pop(k)
+            d.pop(k, None)
         d["smoothing"].pop("complementarity")
         return _content_hash(d)
 
@@ -140,6 +140,8 @@ class Formulation:
         d = asdict(self)
         for k in ("path", "name", "description"):
             d.pop(k)
+        if d["fixed_pose_combinations"] is None:   # unset: the hashes of the settings before the key
+            d.pop("fixed_pose_combinations")      # existed (batch files keep their digests)
         return d
 
     def ipopt_for(self, mesh: bool) -> dict:

@@ -26,10 +26,11 @@ from ..cli.parser import OneLineParser
 def _starts(nlp, starts: int, seed: int, starter: str, band: float):
     if starter == "pipeline":
         from ..cxspace import CXSpace
-        from ..pipeline.warmstart import WarmStarter
+        from ..pipeline.warmstart import WarmStarter, WarmStartSettings
 
         space = CXSpace(nlp.instance)
-        return [(space.point(w.x), w.contacts) for w in WarmStarter(nlp.instance).starts(starts, seed)]
+        settings = WarmStartSettings(fixed_pose_combinations=nlp.formulation.fixed_pose_combinations)
+        return [(space.point(w.x), w.contacts) for w in WarmStarter(nlp.instance, settings).starts(starts, seed)]
     return sample_starts(nlp, starts, seed, band=band)
 
 

@@ -70,8 +70,8 @@ def to_markdown(rows: list[dict], command: str) -> str:
     machine = f"{platform.machine()}, {platform.processor() or 'cpu'}, Python {platform.python_version()}"
     return (f"# Solver benchmark\n\nProduced by `{command}` on {time.strftime('%Y-%m-%d')} ({machine}; one "
             "process, so one core for the solves). Solve time is the wall time of one start's local solve "
-            "(`NLP.solve`: Ipopt with the bookkeeping around its call, and the retry and exact-distance "
-            "refinement solves when the start has them); "
+            "(`NLP.solve`: Ipopt with the bookkeeping around its call, and the retry, exact-distance "
+            "refinement and palm-contact re-solves when the start has them); "
             "*verified grasps/s* counts distinct verified grasps over the pipeline's wall time (warm start, "
             "solves, verification, loads) without the one-off NLP build/compile, which is listed apart.\n\n"
             + head + body)
