@@ -693,10 +693,27 @@ def test_trace_of_a_push_is_the_hold_tests_push(good, tmp_path, capsys):
     path = write_grasps(tmp_path / "g.jsonl", [good])
     assert main([str(path), "--direction=-z", "--times", "0,100"]) == 0
     assert "no payload passed the limit" in capsys.readouterr().out
-    for argv in ([str(path), "--index", "1"], [str(tmp_path / "missing.jsonl")], [str(path), "--times", "a,b"]):
+    for argv in ([str(path), "--index", "1"], [str(tmp_path / "missing.jsonl")], [str(path), "--times", "a,b"],
+                 [str(path), "--set", "impratio=0"], [str(path), "--set", "nope=1"],
+                 [str(path), "--set", "force_time=0.5", "--times", "0,800"]):
         assert main(argv) == 2
         err = capsys.readouterr().err
         assert len(err.strip().splitlines()) == 1 and err.startswith("cxopt:")
+
+
+def test_trace_takes_the_hold_tests_overrides(good, tmp_path, capsys):
+    """``--set`` traces the push the hold test runs with the same overrides (an older run's
+    contact settings): the same final displacement as ``hold_test`` with those params."""
+    from cxopt.sim.batch import params_with
+    from cxopt.sim.trace import main, trace_push
+
+    old = ["impratio=1", "noslip_iterations=0", "hand_solref=0.02,1", "hand_solimp=0.9,0.95,0.001", "squeeze=normals"]
+    params = params_with(old)
+    ref = next(d for d in hold_test(good, params).directions if d.direction == "+x")
+    assert trace_push(good, "+x", [0], params).displacement == pytest.approx(ref.displacement, abs=1e-12)
+    path = write_grasps(tmp_path / "g.jsonl", [good])
+    assert main([str(path), "--direction=+x", "--times", "0", *(a for kv in old for a in ("--set", kv))]) == 0
+    assert f"worst displacement {ref.displacement * 1e3:.1f} mm" in capsys.readouterr().out
 
 
 PALM_BOX = '<box size="0.0408 0.1130 0.095"/>'

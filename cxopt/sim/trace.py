@@ -1,12 +1,14 @@
 """One push of the hold test, traced: how a grasp loses its payload.
 
-    python -m cxopt.sim.trace FILE [--index I] [--direction=-z] [--times 0,80,320,1280,2000]
+    python -m cxopt.sim.trace FILE [--index I] [--direction=-z] [--times 0,80,320,1280,2000] [--set KEY=VALUE ...]
 
 Runs :func:`cxopt.sim.hold.settle` on grasp I of the grasp file, then the push along one of
 :data:`~cxopt.sim.params.DIRECTIONS` exactly as :func:`~cxopt.sim.hold.hold_test` does, and
 prints at the given times [ms] each payload's displacement [mm] from its pose in the file and the
 normal force [N] of every body pair in contact (hand link–payload, payload–payload), and when a
-payload first moved ``max_displacement`` away.
+payload first moved ``max_displacement`` away. ``--set`` overrides a
+:class:`~cxopt.sim.params.HoldParams` field as ``cxopt validate --set`` does (e.g. the contact
+settings of an older run, to trace it again).
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import numpy as np
 from ..batch.skip import skipped_lines
 from ..errors import CxoptError
 from ..grasp import Grasp, read_grasps
+from .batch import params_with
 from .hold import push, settle
 from .params import DIRECTIONS, HoldParams
 from ..cli.parser import OneLineParser, doc_summary
@@ -104,13 +107,20 @@ def main(argv=None) -> int:
     p.add_argument("--direction", choices=list(DIRECTIONS), default="+x",
                    help="the push (write --direction=-z for the negative ones)")
     p.add_argument("--times", default="0,80,320,1280,2000", help="comma-separated times [ms] into the push")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a HoldParams field, as cxopt validate --set (e.g. --set impratio=1)")
     a = p.parse_args(argv)
+    try:
+        params = params_with(a.overrides)
+    except CxoptError as e:
+        print(f"cxopt: {e}", file=sys.stderr)
+        return 2
     try:
         times = [float(t) for t in a.times.split(",") if t.strip()]
     except ValueError:
         print(f"cxopt: --times: not a comma-separated list of numbers: {a.times!r}", file=sys.stderr)
         return 2
-    limit = 1e3 * HoldParams().force_time
+    limit = 1e3 * params.force_time
     outside = [t for t in times if not 0.0 <= t <= limit]
     if outside or not times:
         print(f"cxopt: --times: each time must lie in the push, 0 to {limit:g} ms"
@@ -126,7 +136,7 @@ def main(argv=None) -> int:
             print(f"cxopt: {a.file}: grasp {a.index} is a batch task's {skip[a.index]} line, not a grasp",
                   file=sys.stderr)
             return 2
-        trace = trace_push(grasps[a.index], a.direction, times, source=a.file)
+        trace = trace_push(grasps[a.index], a.direction, times, params, source=a.file)
     except CxoptError as e:   # a bad file, a missing URDF link, no MuJoCo
         print(f"cxopt: {e}", file=sys.stderr)
         return 2
