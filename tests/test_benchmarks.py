@@ -1,5 +1,6 @@
-"""Benchmarks: the solver issue's targets on the benchmark instances (slow: 2.5–3.5 minutes
-on 2 cores with a warm cxopt cache; the first run also compiles the programmes).
+"""Benchmarks: the solver issue's targets on the benchmark instances (slow: about 2 minutes on
+2 cores with a warm cxopt cache, 1 min 56 s to 2 min 16 s here; the first run also compiles the
+programmes).
 
     python -m pytest -m benchmark -s
 
