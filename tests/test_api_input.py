@@ -14,6 +14,7 @@ from cxopt.grasp import Grasp, read_grasps, write_grasps
 from cxopt.instance import load_instance
 from cxopt.nlp import build_nlp
 from cxopt.pipeline.run import Pipeline
+from cxopt.pipeline.warmstart import WarmStartSettings
 from cxopt.quality.loads import gravity_wrench, solve_loads
 from cxopt.sets.verify import verify
 
@@ -92,6 +93,18 @@ def test_the_joint_limit_residual_is_the_returned_point_s(nlp):
 def test_pipeline_checks_its_arguments(paper):
     with pytest.raises(InputError, match="warm_start: must be a WarmStartSettings"):
         Pipeline(paper, "optimal", 1, 0, warm_start={"n": 3})
+    # the settings check themselves, and so does a formulation object made in code
+    for field, value, says in (("poses", 0, "must be >= 1"), ("samples_per_finger", 2.5, "whole number"),
+                               ("fixed_pose_combinations", 2.5, "whole number"), ("inner", -1e-3, "length >= 0"),
+                               ("outer", float("nan"), "length >= 0"), ("payload_factor", True, "whole number")):
+        with pytest.raises(InputError, match=f"WarmStartSettings: {field}: .*{says}"):
+            WarmStartSettings(**{field: value})
+    import dataclasses
+
+    from cxopt.nlp.formulation import load_formulation
+    odd = dataclasses.replace(load_formulation("adequate"), fixed_pose_combinations=2.5)
+    with pytest.raises(InputError, match="fixed_pose_combinations"):
+        Pipeline(paper, odd, 1, 0)
     with pytest.raises(InputError, match="jit: must be True, False or None"):
         Pipeline(paper, "optimal", 1, 0, jit="no")
     pipe = Pipeline(paper, "optimal", 2, 0)

@@ -64,6 +64,23 @@ class WarmStartSettings:
     outer: float = 0.012
     fixed_pose_combinations: int | None = None
 
+    def __post_init__(self):
+        """Each count a whole number ≥ 1 (``fixed_pose_combinations`` also None), each band a
+        finite length ≥ 0 [m]: else an :class:`~cxopt.errors.InputError` naming the field."""
+        from ..errors import InputError
+        from ..values import is_finite, whole_number_problem
+
+        for name in ("poses", "samples_per_finger", "combinations_per_pose", "payload_factor",
+                     "fixed_pose_combinations"):
+            value = getattr(self, name)
+            problem = None if value is None and name == "fixed_pose_combinations" else whole_number_problem(value, 1)
+            if problem:
+                raise InputError("WarmStartSettings", name, problem)
+        for name in ("inner", "outer"):
+            value = getattr(self, name)
+            if not is_finite(value) or value < 0:
+                raise InputError("WarmStartSettings", name, f"must be a finite length >= 0 [m], got {value!r}")
+
     def combinations(self, n_payloads: int, fixed: bool = False) -> int:
         """Combinations of finger samples drawn per payload pose (``fixed``: at the one pose of
         payloads whose poses are all fixed)."""
