@@ -131,11 +131,15 @@ class WarmStarter:
 
     def _near(self, x: np.ndarray, links: list[str]) -> list[LinkDistance] | None:
         """Contact links within the band; None if any link penetrates deeper than ``inner`` (inside Ψ_pyld)."""
-        s = self.settings
         q, poses = self.space.split(x)
+        return self._near_at(q, [placement(*pose) for pose in poses], links)
+
+    def _near_at(self, q: np.ndarray, at: list, links: list[str]) -> list[LinkDistance] | None:
+        """:meth:`_near` at joints ``q`` [rad] with the payloads placed at ``at`` (``pin.SE3``)."""
+        s = self.settings
         pin.forwardKinematics(self.instance.hand.model, self._kinematics, q)
-        dists = [d for j, pose in enumerate(poses)
-                 for d in self.finder.distances_at(self._kinematics, placement(*pose), links, j, upto=s.outer)]
+        dists = [d for j, M in enumerate(at)
+                 for d in self.finder.distances_at(self._kinematics, M, links, j, upto=s.outer)]
         if any(d.distance < -s.inner for d in dists):
             return None
         return [d for d in dists if d.link in self.contact_links]
@@ -198,15 +202,18 @@ class WarmStarter:
         for pose in self._pose_samples(rng):
             x_pose = base.copy()
             x_pose[self.pose_idx] = pose
+            q_pose, poses = self.space.split(x_pose)
+            at = [placement(*p) for p in poses]              # once a pose: only the finger's joints vary
             kept: dict[str, list[tuple[np.ndarray, LinkDistance]]] = {}
             for f in self.fingers:
                 idx = self.finger_idx[f]
-                for u in finger_u[f]:
-                    x = x_pose.copy()
-                    x[idx] = self._scaled(idx, u)
-                    near = self._near(x, self.finger_links[f]) if self.finger_links[f] else []
+                q_idx = [self.space.coordinates[k].index for k in idx]
+                for values in self._scaled(idx, finger_u[f]):
+                    q = q_pose.copy()
+                    q[q_idx] = values
+                    near = self._near_at(q, at, self.finger_links[f]) if self.finger_links[f] else []
                     if near:
-                        kept.setdefault(f, []).append((x[idx], self._pick(near)))
+                        kept.setdefault(f, []).append((values, self._pick(near)))
             near = self._near(x_pose, self.palm_links) if self.palm_links else []
             palm = self._pick(near or [])
             touching = [f for f in self.fingers if kept.get(f)]
