@@ -60,8 +60,8 @@ def warn(command: str, lines) -> None:
 def screen(inst, command: str) -> list[str]:
     """Say on stderr which sizes, masses and hand reaches look like a wrong unit, raise the first
     payload-in-the-palm :class:`~cxopt.errors.InstanceError`, and return the overlap and
-    out-of-reach warnings (``cxopt check`` prints
-    them after its description, ``cxopt solve`` at once)."""
+    out-of-reach warnings (``cxopt check`` prints them after its description, ``cxopt solve``
+    at once)."""
     warn(command, implausible_sizes(inst))   # first: a wrong unit may be why a payload overlaps the palm
     errors, warnings = overlaps(inst)
     if errors:

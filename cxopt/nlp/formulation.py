@@ -133,7 +133,8 @@ class Formulation:
     def settings_key(self) -> str:
         """Content hash of every setting, :attr:`key`'s and the solve-time ones (weights,
         ``quality_floor``, Ipopt options, the warm start's ``fixed_pose_combinations``): two
-        formulations with the same settings key give the same grasps. ``name``, ``description`` and ``path`` are labels, not settings."""
+        formulations with the same settings key give the same grasps. ``name``, ``description``
+        and ``path`` are labels, not settings."""
         return _content_hash(self._settings())
 
     def _settings(self) -> dict:

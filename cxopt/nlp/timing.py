@@ -29,8 +29,8 @@ def _starts(nlp, starts: int, seed: int, starter: str, band: float):
         from ..pipeline.warmstart import WarmStarter, WarmStartSettings
 
         space = CXSpace(nlp.instance)
-        settings = WarmStartSettings(fixed_pose_combinations=nlp.formulation.fixed_pose_combinations)
-        return [(space.point(w.x), w.contacts) for w in WarmStarter(nlp.instance, settings).starts(starts, seed)]
+        warm = WarmStarter(nlp.instance, WarmStartSettings.of(nlp.formulation))
+        return [(space.point(w.x), w.contacts) for w in warm.starts(starts, seed)]
     return sample_starts(nlp, starts, seed, band=band)
 
 

@@ -141,7 +141,7 @@ class Pipeline:
         use_jit(jit)                                                     # a bad value fails here too
         self.formulation_name = formulation
         if warm_start is None:     # the formulation's (its [warm_start]), else the defaults
-            warm_start = WarmStartSettings(fixed_pose_combinations=form.fixed_pose_combinations)
+            warm_start = WarmStartSettings.of(form)
         self.warm_start_settings, self.jit = warm_start, jit
         self.timings: dict[str, float] = {}
 

@@ -81,6 +81,11 @@ class WarmStartSettings:
             if not is_finite(value) or value < 0:
                 raise InputError("WarmStartSettings", name, f"must be a finite length >= 0 [m], got {value!r}")
 
+    @classmethod
+    def of(cls, formulation) -> "WarmStartSettings":
+        """The defaults with a :class:`~cxopt.nlp.formulation.Formulation`'s ``[warm_start]``."""
+        return cls(fixed_pose_combinations=formulation.fixed_pose_combinations)
+
     def combinations(self, n_payloads: int, fixed: bool = False) -> int:
         """Combinations of finger samples drawn per payload pose (``fixed``: at the one pose of
         payloads whose poses are all fixed)."""
