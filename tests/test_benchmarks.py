@@ -43,16 +43,22 @@ def test_paper_instance_adequate_starts_converge_and_verify():
     """On the paper's instance (its ball's pose fixed) `adequate`'s starts are the best of 2048
     draws (``adequate.md``, "Warm starts at a fixed payload pose"): every start converges, ≥ 10
     of the 16 are verified (12 when measured; the others duplicates of grasps already returned);
-    both formulations' median local solves printed against the issue's 5 ms."""
+    ``adequate_sqp`` gives the same grasps, every start solved by its SQP; the median local
+    solves printed against the issue's 5 ms, with the SQP's ratio to Ipopt's."""
     from cxopt.pipeline.bench import bench, to_markdown
 
-    rows = bench(["paper_utah_mit_sphere"], STARTS, SEED, formulations=("optimal", "adequate"))
-    print("\n" + to_markdown(rows, f"bench(['paper_utah_mit_sphere'], {STARTS}, {SEED}, optimal, adequate)"))
-    opt, adq = rows
-    print(f"median local solve: adequate {adq['median_ms']:.2f} ms (goal 5 ms), optimal {opt['median_ms']:.1f} ms")
+    rows = bench(["paper_utah_mit_sphere"], STARTS, SEED, formulations=("optimal", "adequate", "adequate_sqp"))
+    print("\n" + to_markdown(rows, f"bench(['paper_utah_mit_sphere'], {STARTS}, {SEED}, optimal, adequate, "
+                                   "adequate_sqp)"))
+    opt, adq, sqp = rows
+    print(f"median local solve: adequate_sqp {sqp['median_ms']:.2f} ms, adequate {adq['median_ms']:.2f} ms "
+          f"(goal 5 ms), ratio {sqp['median_ms'] / adq['median_ms']:.2f}; optimal {opt['median_ms']:.1f} ms")
     assert adq["statuses"] == ["Solve_Succeeded"], adq
     assert adq["verified"] >= 10 and adq["best_q"] > 0.2, adq
     assert opt["best_q"] >= adq["best_q"]             # the optimum against the nearest adequate grasps
+    # adequate's programme solved by SQP (adequate_sqp.md): the same grasps, each start the SQP's own
+    assert sqp["statuses"] == ["Solve_Succeeded (SQP)"], sqp
+    assert abs(sqp["verified"] - adq["verified"]) <= 1 and abs(sqp["best_q"] - adq["best_q"]) < 1e-3, (sqp, adq)
 
 
 def test_paper_instance_solver_reaches_the_grids_best_verified_quality():

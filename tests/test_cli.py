@@ -401,7 +401,7 @@ def test_solve_of_a_payload_out_of_reach_warns_and_says_what_it_did_not_write(tm
     (err,) = captured.err.splitlines()
     assert err.startswith(f"cxopt solve: warning: {far}: payloads[0].position: payload ball stays at least ")
     assert "0 starts (of 2 asked: the warm starter found no sample near contact)" in captured.out
-    assert "Ipopt status" not in captured.out
+    assert "start  status" not in captured.out           # no table of attempts
     assert captured.out.rstrip().endswith(f"; nothing written to {out}") and not out.exists()
 
 

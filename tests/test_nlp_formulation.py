@@ -21,6 +21,11 @@ def test_shipped_formulations_load_and_have_their_page():
     assert load_formulation("optimal").quality == "objective"
     assert load_formulation("adequate").quality == "constraint"
     assert load_formulation("free_contacts").free_contacts
+    sqp, adequate = load_formulation("adequate_sqp"), load_formulation("adequate")
+    assert sqp.solver == "sqp" and sqp.sqp["qpsol"] == "proxqp" and adequate.solver == "ipopt"
+    assert sqp.key == adequate.key                   # one compiled programme: only the solver differs
+    assert dataclasses.replace(sqp, name="adequate", description=adequate.description, path=adequate.path,
+                               solver="ipopt", sqp={}) == adequate
 
 
 @pytest.mark.parametrize("text, key", [
@@ -66,6 +71,21 @@ def test_shipped_formulations_load_and_have_their_page():
     ('[warm_start]\nfixed_pose_combinations = "2048"\n', "warm_start.fixed_pose_combinations"),
     ('[warm_start]\nfixed_pose_combinations = 10000000\n', "warm_start.fixed_pose_combinations"),
     ('[warm_start]\nposes = 4\n', "warm_start.poses"),
+    # the solver and the SQP's options (cxopt.nlp.sqp)
+    ('[solver]\nmethod = "snopt"\n', "solver.method"),
+    ('[solver]\nname = "sqp"\n', "solver.name"),
+    ('[sqp]\nmax_iter = 5\n', "sqp"),                        # options of an SQP that never runs
+    ('[solver]\nmethod = "sqp"\n[sqp]\nqpsol = "gurobi"\n', "sqp.qpsol"),
+    ('[solver]\nmethod = "sqp"\n[sqp]\nmax_itr = 5\n', "sqp.max_itr"),
+    ('[solver]\nmethod = "sqp"\n[sqp]\nmax_iter = 2.5\n', "sqp.max_iter"),
+    ('[solver]\nmethod = "sqp"\n[sqp]\nmax_iter = -1\n', "sqp.max_iter"),
+    ('[solver]\nmethod = "sqp"\n[sqp]\ntol_du = "small"\n', "sqp.tol_du"),
+    ('[solver]\nmethod = "sqp"\n[sqp]\ntol_pr = nan\n', "sqp.tol_pr"),
+    ('[solver]\nmethod = "sqp"\n[sqp]\nc1 = 1.5\n', "sqp.c1"),
+    ('[solver]\nmethod = "sqp"\n[sqp]\nelastic_mode = 1\n', "sqp.elastic_mode"),
+    ('[solver]\nmethod = "sqp"\n[sqp]\nconvexify_strategy = "flip"\n', "sqp.convexify_strategy"),
+    ('[solver]\nmethod = "sqp"\n[sqp]\nprint_iteration = true\n', "sqp.print_iteration"),
+    ('[solver]\nmethod = "sqp"\n[sqp]\nqpsol_options = {}\n', "sqp.qpsol_options"),
 ])
 def test_bad_files_name_file_and_key(tmp_path, text, key):
     path = tmp_path / "bad.toml"
@@ -97,22 +117,25 @@ def test_the_settings_key_has_every_setting_and_no_label():
     for changed in (dataclasses.replace(base, weights=dataclasses.replace(base.weights, force=0.5)),
                     dataclasses.replace(base, ipopt={**base.ipopt, "tol": 1e-4}),
                     dataclasses.replace(base, quality_floor=0.02), dataclasses.replace(base, self_collision="off"),
-                    dataclasses.replace(base, fixed_pose_combinations=2048)):
+                    dataclasses.replace(base, fixed_pose_combinations=2048),
+                    dataclasses.replace(base, solver="sqp"), dataclasses.replace(base, solver="sqp", sqp={"max_iter": 9})):
         assert changed.settings_key != base.settings_key
     labels = dataclasses.replace(base, name="other", description="", path=None)
     assert labels.settings_key == base.settings_key
 
 
-def test_an_unset_warm_start_key_leaves_the_settings_key_as_before_it_existed():
-    """``fixed_pose_combinations`` unset (``optimal``, ``free_contacts``) is not hashed: their
-    settings keys, and so the batch files' content digests, are those of before the key."""
+def test_unset_keys_leave_the_settings_key_as_before_they_existed():
+    """``fixed_pose_combinations`` unset (``optimal``, ``free_contacts``) and the solver left
+    Ipopt without ``[sqp]`` options are not hashed: the settings keys, and so the batch files'
+    content digests, are those of before the keys."""
     from cxopt.nlp.formulation import _content_hash
 
-    for name in ("optimal", "free_contacts"):
+    for name in ("optimal", "free_contacts", "adequate"):
         form = load_formulation(name)
         before = {k: v for k, v in dataclasses.asdict(form).items()
-                  if k not in ("path", "name", "description", "fixed_pose_combinations")}
-        assert form.fixed_pose_combinations is None and form.settings_key == _content_hash(before)
+                  if k not in ("path", "name", "description", "solver", "sqp")
+                  and not (k == "fixed_pose_combinations" and v is None)}
+        assert form.solver == "ipopt" and not form.sqp and form.settings_key == _content_hash(before)
 
 
 def test_retry_options(tmp_path):

@@ -218,11 +218,12 @@ def test_cli_solve_attempt_table_keeps_reasons_apart():
 
     reasons = ["Ipopt: Maximum_Iterations_Exceeded", "penetration 2.26 mm > 1 mm (thumb_medial in ball)",
                "no force closure (q1_forces = 0)", "active contact index_proximal is 11.25 mm from ball"]
-    report = NS(attempts=[NS(index=0, status="Solve_Succeeded", iterations=11, time=0.02, verified=True,
-                             quality=0.27, reasons=[]),
-                          NS(index=5, status="Maximum_Iterations_Exceeded", iterations=250, time=0.5,
+    report = NS(attempts=[NS(index=0, solver_status="Solve_Succeeded (SQP)", iterations=11, time=0.02,
+                             verified=True, quality=0.27, reasons=[]),
+                          NS(index=5, solver_status="Maximum_Iterations_Exceeded", iterations=250, time=0.5,
                              verified=False, quality=0.0, reasons=reasons)])
     rows = _attempt_rows(report)
+    assert rows[0][1] == "Solve_Succeeded (SQP)" and rows[1][1] == "Maximum_Iterations_Exceeded"
     assert rows[0][-1] == "-" and rows[1][-1] == reasons[0] + " (+3 more)"
     text = _reasons(report, width=60)
     assert text.startswith("start 5: ") and all(len(line) <= 60 for line in text.splitlines())

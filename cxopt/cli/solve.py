@@ -36,7 +36,7 @@ def _attempt_rows(report):
     """One row per start; a rejected start shows its first reason (all of them follow the table)."""
     def first(reasons):
         return "-" if not reasons else reasons[0] + (f" (+{len(reasons) - 1} more)" if len(reasons) > 1 else "")
-    return [[a.index, a.status, a.iterations, f"{a.time * 1e3:.1f}", "yes" if a.verified else "no",
+    return [[a.index, a.solver_status, a.iterations, f"{a.time * 1e3:.1f}", "yes" if a.verified else "no",
              f"{a.quality:.4f}", first(a.reasons)] for a in report.attempts]
 
 
@@ -74,7 +74,7 @@ def run(args) -> int:
     print(f"instance {inst.name} (CX dim {inst.cx_dim}), formulation {report.formulation}, "
           f"{len(report.attempts)} starts{fewer}, seed {report.seed}")
     if report.attempts:
-        print(format_table(["start", "Ipopt status", "iter", "ms", "verified", "Q", "reasons"], _attempt_rows(report)))
+        print(format_table(["start", "status", "iter", "ms", "verified", "Q", "reasons"], _attempt_rows(report)))
     details = _reasons(report)
     if details:
         print(details)

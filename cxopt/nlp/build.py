@@ -312,7 +312,9 @@ def build_nlp(instance, formulation: "str | Formulation" = "optimal", contacts=N
     if not form.free_contacts:
         per_payload = [sum(1 for c in contact_set(instance, contacts) if c[1] == j) for j in range(len(instance.payloads))]
         K = max([slots or default_slots(instance), *per_payload])
-    return NLP(compiled_nlp(instance, form, K, use_jit, cache), contacts, formulation=form, jit=use_jit, cache=cache)
+    nlp = NLP(compiled_nlp(instance, form, K, use_jit, cache), contacts, formulation=form, jit=use_jit, cache=cache)
+    nlp._solver(None)    # the first solver made here, as Ipopt's is (an SQP's set-up takes ~0.5–1.5 s)
+    return nlp
 
 
 def compiled_nlp(instance, form: Formulation, slots: int | None, jit: bool, cache: bool = True):

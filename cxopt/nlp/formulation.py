@@ -2,7 +2,8 @@
 
 A formulation names, for each set of the paper's eq. (2), whether it is a hard constraint, an
 elastic penalty or absent; what the objective is; its weights; how the active contact set is
-chosen; and Ipopt options (with overrides for programmes that read a mesh). Files live in
+chosen; the solver (Ipopt, or an SQP tried first: :mod:`cxopt.nlp.sqp`) and its options
+(Ipopt's with overrides for programmes that read a mesh). Files live in
 :func:`cxopt.paths.formulations_dir` (``<name>.toml`` with its maths in ``<name>.md`` beside it).
 Every key is checked: a bad file raises :class:`~cxopt.errors.FormulationError` naming the file
 and the key.
@@ -19,6 +20,7 @@ from ..errors import FormulationError
 from ..paths import formulations_dir
 from ..textfile import usable_path
 from ..tomlread import Table, load_toml
+from .sqp import METHODS, sqp_options
 
 CONTACT_CHOICES = ("warm_start", "complementarity", "both")
 SET_MODES = ("hard", "penalty", "off")
@@ -117,6 +119,9 @@ class Formulation:
     ipopt_retry_mesh: dict = field(default_factory=dict)
     # the warm starter's draws at a fixed payload pose (None: as at each sampled free pose)
     fixed_pose_combinations: int | None = None
+    # "sqp": each start solved first by SQP with these sqpmethod options, by Ipopt if that fails
+    solver: str = "ipopt"
+    sqp: dict = field(default_factory=dict)
 
     @property
     def key(self) -> str:
@@ -124,7 +129,7 @@ class Formulation:
         solve-time parameters): two formulations with the same key share a compiled NLP."""
         d = self._settings()
         for k in ("weights", "ipopt", "ipopt_retry", "ipopt_mesh", "ipopt_retry_mesh", "quality_floor",
-                  "fixed_pose_combinations"):
+                  "fixed_pose_combinations", "solver", "sqp"):
             d.pop(k, None)
         d["smoothing"].pop("complementarity")
         return _content_hash(d)
@@ -132,7 +137,8 @@ class Formulation:
     @property
     def settings_key(self) -> str:
         """Content hash of every setting, :attr:`key`'s and the solve-time ones (weights,
-        ``quality_floor``, Ipopt options, the warm start's ``fixed_pose_combinations``): two
+        ``quality_floor``, the solver and its options, the warm start's
+        ``fixed_pose_combinations``): two
         formulations with the same settings key give the same grasps. ``name``, ``description``
         and ``path`` are labels, not settings."""
         return _content_hash(self._settings())
@@ -141,8 +147,11 @@ class Formulation:
         d = asdict(self)
         for k in ("path", "name", "description"):
             d.pop(k)
-        if d["fixed_pose_combinations"] is None:   # unset: the hashes of the settings before the key
-            d.pop("fixed_pose_combinations")      # existed (batch files keep their digests)
+        # unset keys: the hashes of the settings before these keys existed (batch files keep their digests)
+        if d["fixed_pose_combinations"] is None:
+            d.pop("fixed_pose_combinations")
+        if d["solver"] == "ipopt" and not d["sqp"]:
+            d.pop("solver"), d.pop("sqp")
         return d
 
     def ipopt_for(self, mesh: bool) -> dict:
@@ -192,7 +201,7 @@ def load_formulation(name_or_path: "str | Path | Formulation") -> Formulation:
     path = resolve_formulation_path(name_or_path)
     top = Table(load_toml(path, FormulationError), path, "", FormulationError)
     top.allow("name", "description", "contacts", "sets", "objective", "weights", "smoothing", "ipopt", "ipopt_retry",
-               "ipopt_mesh", "ipopt_retry_mesh", "warm_start")
+               "ipopt_mesh", "ipopt_retry_mesh", "warm_start", "solver", "sqp")
     contacts = top.table("contacts", {})
     contacts.allow("choose")
     sets = top.table("sets", {})
@@ -201,6 +210,8 @@ def load_formulation(name_or_path: "str | Path | Formulation") -> Formulation:
     objective.allow("quality_floor")
     warm = top.table("warm_start", {})
     warm.allow("fixed_pose_combinations")
+    solver = top.table("solver", {})
+    solver.allow("method")
     d = Formulation("", None, "")
     w = _weights(top.table("weights", {}))
     s = _smoothing(top.table("smoothing", {}))
@@ -216,7 +227,10 @@ def load_formulation(name_or_path: "str | Path | Formulation") -> Formulation:
         weights=w, smoothing=s, ipopt=_ipopt(top.table("ipopt", {})),
         ipopt_retry=_ipopt(top.table("ipopt_retry", dict(RETRY_DEFAULT))),
         ipopt_mesh=_ipopt(top.table("ipopt_mesh", {})), ipopt_retry_mesh=_ipopt(top.table("ipopt_retry_mesh", {})),
-        fixed_pose_combinations=_whole(warm, "fixed_pose_combinations", 1, MAX_FIXED_POSE_COMBINATIONS))
+        fixed_pose_combinations=_whole(warm, "fixed_pose_combinations", 1, MAX_FIXED_POSE_COMBINATIONS),
+        solver=solver.str("method", d.solver, choices=METHODS), sqp=sqp_options(top.table("sqp", {})))
+    if form.sqp and form.solver != "sqp":
+        top.fail("sqp", "options of an SQP that solver.method = \"ipopt\" never runs: set solver.method = \"sqp\"")
     if form.quality == "off" and form.free_contacts:
         top.fail("contacts.choose", f"{form.contacts!r} chooses contacts by their forces, which "
                                     "sets.quality = \"off\" leaves out: choose \"warm_start\"")

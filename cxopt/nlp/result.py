@@ -32,9 +32,10 @@ class NLPResult:
     """Outcome of :meth:`NLP.solve`.
 
     Attributes:
-        success: Ipopt's ``stats()['success']`` (and no constant row violated).
-        status: Ipopt's ``return_status`` (or :data:`CONSTANT_INFEASIBLE` / :data:`NO_CONTACTS`
-            when Ipopt was not run).
+        success: the last solver's ``stats()['success']`` (and no constant row violated).
+        status: the last solver's ``return_status`` (Ipopt's, or the SQP's when it solved the
+            start: ``phases[-1]["solver"]``; :data:`CONSTANT_INFEASIBLE` / :data:`NO_CONTACTS`
+            when no solver was run).
         x: configuration variables, shape=(n,) (joints [rad], positions [m], quaternions).
         z: the full decision vector (x, wrench scales s, forces, slacks), shape=(layout.n,), for warm restarts.
         q: every joint [rad], shape=(nq,); poses: per payload (position [m] (3,), quaternion wxyz (4,)).
@@ -43,11 +44,12 @@ class NLPResult:
             smooth contacts, see ``formulations/optimal.md``); sigma: σ = s/√d − sqrt(|w|² + δ²)
             itself, shape=(J,) (may be < 0).
         contacts: the active contacts (for ``free_contacts``: those chosen by the solver).
-        iterations: Ipopt iterations (summed over phases); wall_time [s] of the whole call.
+        iterations: solver iterations (summed over phases); wall_time [s] of the whole call.
         residuals: max bound violation per named block, plus ``"q_lim"`` (the configuration
             variables' bounds, as Ipopt returned them: up to its ``bound_relax_factor`` outside;
             ``x`` itself is clipped onto them).
-        phases: per Ipopt run (``"complementarity"``, ``"fixed"``), its status, iterations, time.
+        phases: per solver run (``"complementarity"``, ``"fixed"``...): its ``solver``
+            (``"ipopt"``, ``"sqp"``; ``""`` when none ran), status, iterations, time [s].
         stats: raw ``solver.stats()`` of the last run.
         link_distances: (link, payload name) -> the smooth signed distance [m] of its distance
             row at the solution, for every link with a (non-constant) row; empty when Ipopt did

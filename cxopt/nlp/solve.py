@@ -15,11 +15,12 @@ import time
 import casadi as ca
 import numpy as np
 
-from ..errors import InputError
+from ..errors import FormulationError, InputError
 from .contacts import contact_set
 from .ipopt_check import raise_for_options
 from .result import CONSTANT_INFEASIBLE, NO_CONTACTS, PHASE1_OPTIONS, ContactResult, NLPResult
 from .setting import Setting, contact_setting, full_start, with_offsets
+from .sqp import METHODS, NAME as SQP_NAME, make_sqp, option_problem as sqp_option_problem
 from .start import check_offsets, start_vector
 from .surrogate import certified_q1, sigma_value
 
@@ -180,12 +181,15 @@ class NLP:
         per option set, kept with the compiled functions). ``x_ref``: the proximity term's
         reference (default: the start). With ``contacts.choose = "both"`` a complementarity
         solve picks the contacts, then a fixed-contact solve polishes them; with
-        ``"complementarity"`` only the first. A fixed-contact solve that fails in Ipopt is tried
-        once more from the same start with the formulation's ``ipopt_retry`` options (both runs
-        are in ``phases``; iterations and wall time count both). ``offsets``: (link, payload
-        name) -> δ [m]: that link's smooth distance row has its bounds shifted by −δ, so an
-        active contact is held at −δ instead of 0 and another link kept at ≥ lb − δ (δ = exact −
-        smooth distance at an earlier solution corrects the sphere sets' error there).
+        ``"complementarity"`` only the first. A formulation with ``solver.method = "sqp"``
+        solves first by SQP (:mod:`cxopt.nlp.sqp`; not when ``options`` are given: those are
+        Ipopt's), and a failed SQP solve again by Ipopt. A fixed-contact solve that fails in
+        Ipopt is tried once more from the same start with the formulation's ``ipopt_retry``
+        options (every run is in ``phases``; iterations and wall time count them all).
+        ``offsets``: (link, payload name) -> δ [m]: that link's smooth distance row has its
+        bounds shifted by −δ, so an active contact is held at −δ instead of 0 and another link
+        kept at ≥ lb − δ (δ = exact − smooth distance at an earlier solution corrects the sphere
+        sets' error there).
         """
         t0 = time.perf_counter()
         if options is not None and not isinstance(options, dict):
@@ -220,14 +224,22 @@ class NLP:
         return res
 
     def _retry(self, res: NLPResult, st: Setting, options, x, z0, ref, t0, phases) -> NLPResult:
-        """One retry from the same start with the formulation's ``ipopt_retry`` options (with
-        ``ipopt_retry_mesh`` over them when :attr:`reads_mesh`) when a fixed-contact solve
-        failed in Ipopt (not for statuses decided before Ipopt ran)."""
+        """A fixed-contact solve that failed (not for statuses decided before any solver ran):
+        an SQP's is solved again by Ipopt with the formulation's options; a failed Ipopt solve
+        once more from the same start with its ``ipopt_retry`` options (with
+        ``ipopt_retry_mesh`` over them when :attr:`reads_mesh`)."""
+        if res.success or res.status in (CONSTANT_INFEASIBLE, NO_CONTACTS):
+            return res
+        if phases[-1]["solver"] == "sqp":
+            phases[-1]["phase"] = "fixed (sqp)"
+            res = self._run(self._ipopt(options), x, z0, ref, st, t0, phases)
+            if res.success:
+                return res
         retry = self.formulation.retry_for(self.reads_mesh)
-        if res.success or not retry or res.status in (CONSTANT_INFEASIBLE, NO_CONTACTS):
+        if not retry:
             return res
         phases[-1]["phase"] = "fixed (first try)"
-        return self._run(self._solver({**retry, **(options or {})}), x, z0, ref, st, t0, phases)
+        return self._run(self._ipopt({**retry, **(options or {})}), x, z0, ref, st, t0, phases)
 
     def payload_row(self, link: str, payload: str) -> int | None:
         """Row of the smooth distance of ``link`` to payload ``payload`` (by name); None when
@@ -266,8 +278,6 @@ class NLP:
         (``cxopt.nlp.surrogate_study``). Only a formulation that maximises σ (``quality =
         "objective"``) has σ in its objective; any other raises :class:`FormulationError`."""
         if self.formulation.quality != "objective":
-            from ..errors import FormulationError
-
             raise FormulationError(self.formulation.path or self.formulation.name, "sets.quality",
                                    f"NLP.surrogate maximises σ, which needs quality = \"objective\" "
                                    f"(this formulation: {self.formulation.quality!r}); build the NLP "
@@ -291,9 +301,31 @@ class NLP:
             return self._result(self._full_start(x, fixed), False, NO_CONTACTS, math.nan, fixed,
                                 {"reason": fixed.infeasible}, [], None, t0)
         fixed.infeasible = None
-        return self._run(self._solver(None), x, None, x, fixed, t0, [])
+        return self._run(self._ipopt(None), x, None, x, fixed, t0, [])
 
     def _solver(self, options):
+        """The first solver of a start: the formulation's SQP (:mod:`cxopt.nlp.sqp`) when it has
+        ``solver = "sqp"`` and no Ipopt ``options`` are given for the call, else Ipopt."""
+        form = self.formulation
+        if form.solver not in METHODS:
+            raise FormulationError(form.path or form.name, "solver.method",
+                                   f"must be one of {', '.join(METHODS)}, got {form.solver!r}")
+        if form.solver == "ipopt" or options:
+            return self._ipopt(options)
+        key = "sqp " + repr(sorted(form.sqp.items()))
+        if key not in self.compiled.variants:
+            try:
+                self.compiled.variants[key] = make_sqp(self.compiled, form.sqp)
+            except RuntimeError:
+                for k, v in form.sqp.items():       # a bad option given in code: which one
+                    problem = sqp_option_problem(k, v)
+                    if problem:
+                        raise FormulationError(form.path or form.name, f"sqp.{k}", problem) from None
+                raise
+        return self.compiled.variants[key]
+
+    def _ipopt(self, options):
+        """The Ipopt solver with the formulation's options and ``options`` over them."""
         from .compile import ipopt_options
 
         mesh = self.reads_mesh
@@ -330,22 +362,22 @@ class NLP:
         z = np.clip(z, st.lbx, st.ubx)
         if st.infeasible is not None:
             status = NO_CONTACTS if st.infeasible.startswith("no active contact") else CONSTANT_INFEASIBLE
-            phases.append({"phase": phase, "status": status, "iterations": 0, "time": 0.0})
+            phases.append({"phase": phase, "solver": "", "status": status, "iterations": 0, "time": 0.0})
             return self._result(z, False, status, math.nan, st, {"reason": st.infeasible}, phases, None, t0)
         p = st.p.copy()
         p[self.problem.params["x_ref"].start:self.problem.params["x_ref"].stop] = ref
         sol = solver(x0=z, p=p, lbx=st.lbx, ubx=st.ubx, lbg=st.lbg, ubg=st.ubg)
         stats = solver.stats()
-        if str(stats.get("return_status", "")) == "Invalid_Option":   # every start would fail the same way
-            from ..errors import FormulationError
-
+        name = "sqp" if solver.name() == SQP_NAME else "ipopt"
+        # an option Ipopt refused: every start would fail the same way
+        if name == "ipopt" and str(stats.get("return_status", "")) == "Invalid_Option":
             retry = bool(phases) and phases[-1]["phase"] == "fixed (first try)"
             raise FormulationError(self.formulation.path or "formulation", "ipopt_retry" if retry else "ipopt",
                                    "Ipopt refused an option (Invalid_Option): a linear_solver whose library "
                                    "(HSL's libhsl) is not installed, an option value out of its range, or "
                                    "options it refuses together (mehrotra_algorithm with monotone μ"
                                    + (", the retry's [ipopt_retry] over [ipopt])" if retry else ")"))
-        phases.append({"phase": phase, "status": str(stats.get("return_status", "")),
+        phases.append({"phase": phase, "solver": name, "status": str(stats.get("return_status", "")),
                        "iterations": iterations_of(stats), "time": time.perf_counter() - t_run})
         return self._result(np.array(sol["x"]).reshape(-1), bool(stats.get("success", False)),
                             str(stats.get("return_status", "")), float(sol["f"]), st, dict(stats), phases,

@@ -6,7 +6,12 @@
 Starts: :func:`cxopt.nlp.surrogate_study.sample_starts` (per-finger samples within ``--band``
 of contact, one contact per finger), or ``--starter pipeline``: :mod:`cxopt.pipeline`'s warm
 starts. Variants: ``exact`` (Ipopt with the exact Hessian, JIT as configured),
-``nojit`` (interpreted functions), ``lbfgs`` (limited-memory Hessian). Prints a markdown table.
+``nojit`` (interpreted functions), ``lbfgs`` (limited-memory Hessian), ``ipopt`` (the
+formulation solved by Ipopt alone, when it names an SQP: ``solver.method = "sqp"``; the
+formulation's own solver is ``exact``). The first solve (the solvers' one-off set-up) is not
+timed. Prints a markdown table.
+
+    python -m cxopt.nlp.timing paper_utah_mit_sphere --formulation adequate_sqp --starter pipeline --starts 16 --variants exact ipopt
 """
 
 from __future__ import annotations
@@ -43,11 +48,13 @@ def measure(instance_name: str, starts: int, variant: str, seed: int = 0, formul
         jit = False
     elif variant == "lbfgs":
         form = dataclasses.replace(form, ipopt={**form.ipopt, "hessian_approximation": "limited-memory"})
+    elif variant == "ipopt":
+        form = dataclasses.replace(form, solver="ipopt", sqp={})
     t0 = time.perf_counter()
     nlp = build_nlp(inst, form, jit=jit)
     build = time.perf_counter() - t0
     todo = _starts(nlp, starts, seed, starter, band)
-    nlp.solve(todo[0][0], contacts=todo[0][1])          # first call: Ipopt's one-off set-up
+    nlp.solve(todo[0][0], contacts=todo[0][1])          # first call: the solvers' one-off set-up
     times, cpu, iters, ok = [], [], [], 0
     for x, con in todo:
         c0 = time.process_time()
@@ -66,7 +73,8 @@ def main(argv=None) -> int:
     ap = OneLineParser(prog="python -m cxopt.nlp.timing", description=__doc__.split("\n")[0])
     ap.add_argument("instances", nargs="+")
     ap.add_argument("--starts", type=int, default=40)
-    ap.add_argument("--variants", nargs="*", default=["exact", "nojit", "lbfgs"])
+    ap.add_argument("--variants", nargs="*", default=["exact", "nojit", "lbfgs"],
+                    choices=("exact", "nojit", "lbfgs", "ipopt"))
     ap.add_argument("--formulation", default="optimal")
     ap.add_argument("--starter", choices=("sampler", "pipeline"), default="sampler",
                     help="per-finger samples within --band of contact, or cxopt.pipeline's warm starts")

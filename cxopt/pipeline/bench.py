@@ -53,14 +53,14 @@ def _row(name: str, formulation: str, starts: int, seed: int, grasps_dir: Path |
            "grasps_per_s": len(rep.grasps) / pipeline if pipeline > 0 else 0.0,
            "best_q": max((g.quality["value"] for g in rep.grasps), default=0.0),
            "measure": inst.quality_measure,
-           "statuses": sorted({a.status for a in rep.attempts})}
+           "statuses": sorted({a.solver_status for a in rep.attempts})}
     print(f"{name} ({formulation}): done", file=sys.stderr)
     return row
 
 
 def to_markdown(rows: list[dict], command: str) -> str:
     head = ("| instance | formulation | CX dim | starts | median solve [ms] | p90 [ms] | median iter | verified | distinct "
-            "| build [s] | warm start [s] | verified grasps/s | best Q | Ipopt statuses |\n"
+            "| build [s] | warm start [s] | verified grasps/s | best Q | solver statuses |\n"
             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n")
     body = "".join(
         f"| {r['instance']} | {r['formulation']} | {r['cx_dim']} | {r['starts']} | {r['median_ms']:.1f} | {r['p90_ms']:.1f} | "
@@ -70,8 +70,10 @@ def to_markdown(rows: list[dict], command: str) -> str:
     machine = f"{platform.machine()}, {platform.processor() or 'cpu'}, Python {platform.python_version()}"
     return (f"# Solver benchmark\n\nProduced by `{command}` on {time.strftime('%Y-%m-%d')} ({machine}; one "
             "process, so one core for the solves). Solve time is the wall time of one start's local solve "
-            "(`NLP.solve`: Ipopt with the bookkeeping around its call, and the retry, exact-distance "
-            "refinement and palm-contact re-solves when the start has them); "
+            "(`NLP.solve`: Ipopt, or the SQP and Ipopt after it when the SQP fails under `solver.method = "
+            "\"sqp\"`, with the bookkeeping around their calls, and the retry, exact-distance "
+            "refinement and palm-contact re-solves when the start has them); the statuses are Ipopt's, "
+            "or the SQP's where marked (SQP); "
             "*verified grasps/s* counts distinct verified grasps over the pipeline's wall time (warm start, "
             "solves, verification, loads) without the one-off NLP build/compile, which is listed apart.\n\n"
             + head + body)

@@ -60,6 +60,7 @@ REFINE_ROUNDS = 2        # exact-distance refinements per start at most
 STALLED_QUALITY = 1e-4
 
 
+SOLVER_LABELS = {"ipopt": "Ipopt", "sqp": "SQP"}   # a failed solve's reason names its solver
 MAX_STARTS = 100_000       # the warm starter samples ~100 candidates a start: 10⁷ starts is all the memory
 
 
@@ -76,7 +77,8 @@ def check_starts_seed(starts, seed, names: tuple[str, str] = ("starts", "seed"))
 
 @dataclass
 class Attempt:
-    """One start: its index, Ipopt ``status``/``success``, ``iterations``, solve ``time`` [s],
+    """One start: its index, the last solver's ``status``/``success`` (Ipopt's, or the SQP's:
+    :attr:`solver_status`), ``iterations``, solve ``time`` [s],
     ``verified`` and the ``reasons`` it failed (empty when verified), exact ``quality``, and the
     ``grasp`` record (always present: failed attempts carry ``verification.passed = False``);
     ``verify_time`` [s]: the exact checks and contact loads (a refinement solve is in ``time``);
@@ -98,6 +100,12 @@ class Attempt:
     verify_time: float = 0.0
     configuration: Configuration = field(repr=False, default=None)
     duplicate_of: int | None = None
+
+    @property
+    def solver_status(self) -> str:
+        """``status``, marked `` (SQP)`` when the SQP gave it (else Ipopt did, or no solver ran)."""
+        solvers = self.grasp.solver.get("solvers") or [""]
+        return f"{self.status} (SQP)" if solvers[-1] == "sqp" else self.status
 
     @property
     def passed(self) -> bool:
@@ -186,7 +194,8 @@ class Pipeline:
         elif res.status in (CONSTANT_INFEASIBLE, NO_CONTACTS):       # decided before Ipopt ran
             reasons = [f"{res.status} (before Ipopt ran): {res.stats.get('reason', '')}"]
         else:
-            reasons = [f"Ipopt: {res.status}"]
+            last = res.phases[-1]["solver"] if res.phases else "ipopt"
+            reasons = [f"{SOLVER_LABELS.get(last, 'Ipopt')}: {res.status}"]
         ver = self.verifier.verify(cfg)
         reasons += ver.reasons
         names = [p.name for p in inst.payloads]
@@ -313,6 +322,7 @@ class Pipeline:
         one = len(inst.payloads) == 1
         refined = {(lk if one else f"{lk}|{pl}"): round(v * 1e3, 4) for (lk, pl), v in offsets.items()}
         solver = {"method": "nlp", "formulation": self.nlp.formulation.name, "status": res.status,
+                  "solvers": [ph["solver"] for ph in res.phases if ph["solver"]],
                   "success": bool(res.success), "iterations": int(iterations), "time": float(solve_time),
                   "seed": self.seed, "start": i, "objective": float(res.objective),
                   **({"refined_offsets_mm": refined, "refinements": rounds} if rounds else {}),

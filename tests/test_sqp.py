@@ -1,0 +1,101 @@
+"""The SQP solver (``solver.method = "sqp"``, :mod:`cxopt.nlp.sqp`): the same grasps as Ipopt
+on the paper instance, Ipopt after a failed SQP solve, its options checked where it is made."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from cxopt.errors import FormulationError
+from cxopt.nlp.formulation import load_formulation
+from cxopt.nlp.sqp import option_problem
+from cxopt.pipeline.run import Pipeline, run
+
+
+@pytest.fixture(scope="module")
+def pipes():
+    """The paper instance under ``adequate`` and ``adequate_sqp``: one compiled programme, the same starts."""
+    ipopt = Pipeline("paper_utah_mit_sphere", "adequate", 16, 0)
+    sqp = Pipeline("paper_utah_mit_sphere", "adequate_sqp", 16, 0)
+    return ipopt, sqp
+
+
+def _start(pipe, i):
+    w = pipe.starts[i]
+    return pipe.space.point(w.x), w.contacts
+
+
+def test_sqp_solves_the_paper_starts_to_ipopts_points(pipes):
+    """From the same starts, SQP converges (its own status, iterations in ``phases``) to Ipopt's
+    points within 2 mrad, its rows met as tightly."""
+    ipopt, sqp = pipes
+    assert sqp.nlp.formulation.key == ipopt.nlp.formulation.key     # one programme: only the solver differs
+    for i in range(4):
+        x, contacts = _start(sqp, i)
+        a, b = ipopt.nlp.solve(x, contacts=contacts), sqp.nlp.solve(x, contacts=contacts)
+        assert a.success and b.success and b.status == "Solve_Succeeded"
+        assert [ph["solver"] for ph in a.phases] == ["ipopt"] and [ph["solver"] for ph in b.phases] == ["sqp"]
+        assert b.iterations == b.phases[0]["iterations"] > 0
+        assert np.abs(a.x - b.x).max() < 2e-3
+        assert b.max_residual <= 1e-4 and a.max_residual <= 1e-4
+        assert abs(a.objective - b.objective) <= 1e-3 * max(1.0, abs(a.objective))
+
+
+def test_a_failed_sqp_solve_is_solved_again_by_ipopt(pipes):
+    """An SQP stopped at its iteration limit: the start is solved by Ipopt with the formulation's
+    options, both runs in ``phases``, the status and success Ipopt's, the iterations summed."""
+    ipopt, sqp = pipes
+    short = dataclasses.replace(sqp.nlp.formulation, sqp={**sqp.nlp.formulation.sqp, "max_iter": 1})
+    nlp = type(sqp.nlp)(sqp.nlp.compiled, formulation=short)
+    x, contacts = _start(sqp, 0)
+    res = nlp.solve(x, contacts=contacts)
+    assert [(ph["solver"], ph["phase"]) for ph in res.phases] == [("sqp", "fixed (sqp)"), ("ipopt", "fixed")]
+    assert res.phases[0]["status"] == "Maximum_Iterations_Exceeded"
+    assert res.success and res.status == res.phases[1]["status"] == "Solve_Succeeded"
+    assert res.iterations == res.phases[0]["iterations"] + res.phases[1]["iterations"]
+    alone = ipopt.nlp.solve(x, contacts=contacts)
+    assert np.abs(res.x - alone.x).max() < 1e-9            # Ipopt's solve from the same start
+
+
+def test_ipopt_options_of_one_call_go_to_ipopt(pipes):
+    """``options`` given to a solve (the pipeline's refinement) are Ipopt's: that call runs Ipopt."""
+    _, sqp = pipes
+    x, contacts = _start(sqp, 0)
+    res = sqp.nlp.solve(x, {"max_iter": 50}, contacts=contacts)
+    assert [ph["solver"] for ph in res.phases] == ["ipopt"]
+
+
+def test_the_pipeline_under_sqp_verifies_as_under_ipopt():
+    """``adequate_sqp`` on the paper instance: every start converges, ≥ 12 of 16 by the SQP
+    itself (15 measured; start 10's SQP stops at Search_Direction_Becomes_Too_Small, and Ipopt
+    solves it), ≥ 10 verified (12 under ``adequate``, seed 0); the grasp records name the solvers."""
+    rep = run("paper_utah_mit_sphere", "adequate_sqp", 16, 0)
+    assert sum(a.verified for a in rep.attempts) >= 10
+    assert all(a.status == "Solve_Succeeded" for a in rep.attempts)
+    runs = [a.grasp.solver["solvers"] for a in rep.attempts]
+    assert all(r in (["sqp"], ["sqp", "ipopt"]) for r in runs) and runs.count(["sqp"]) >= 12
+    assert max(g.quality["value"] for g in rep.grasps) > 0.2
+
+
+def test_bad_solver_settings_given_in_code_fail_where_the_solver_is_made(pipes):
+    """A Formulation made in code skips the file's checks: a bad method or SQP option is a
+    FormulationError naming the key when the SQP is made, not a CasADi traceback."""
+    _, sqp = pipes
+    x, contacts = _start(sqp, 0)
+    for change, key in (({"solver": "snopt"}, "solver.method"), ({"sqp": {"qpsol": "gurobi"}}, "sqp.qpsol")):
+        form = dataclasses.replace(sqp.nlp.formulation, **change)
+        with pytest.raises(FormulationError) as err:
+            type(sqp.nlp)(sqp.nlp.compiled, formulation=form).solve(x, contacts=contacts)
+        assert err.value.key == key
+
+
+def test_every_shipped_sqp_option_passes_the_check():
+    from cxopt.nlp.formulation import formulation_names
+    from cxopt.nlp.sqp import SQP_DEFAULTS
+
+    for opts in [load_formulation(n).sqp for n in formulation_names()] + [SQP_DEFAULTS]:
+        assert all(option_problem(k, v) is None for k, v in opts.items())
+    assert "whole number" in option_problem("max_iter", 2.5)
+    assert "set by cxopt" in option_problem("print_status", True)
