@@ -46,6 +46,7 @@ def test_shipped_formulations_load_and_have_their_page():
     ('[smoothing]\nprune_samples = 1e12\n', "smoothing.prune_samples"),
     ('[smoothing]\nprune_samples = 0\n', "smoothing.prune_samples"),
     ('[smoothing]\nprune_samples = 10.5\n', "smoothing.prune_samples"),
+    ('[smoothing]\nprune_samples = 3000.0\n', "smoothing.prune_samples"),   # a count, as fixed_pose_combinations
     ('[smoothing]\nsphere_error = 10.0\n', "smoothing.sphere_error"),
     ('[smoothing]\nsphere_error = 1e-4\n', "smoothing.sphere_error"),
     ('[smoothing]\nsphere_fine = 1e-9\n', "smoothing.sphere_fine"),

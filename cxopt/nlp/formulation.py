@@ -281,8 +281,8 @@ def _smoothing(t: Table) -> Smoothing:
             if not isinstance(vals[k], bool):
                 t.fail(k, f"must be true or false, got {vals[k]!r}")
     n = vals["prune_samples"]
-    if n != int(n):
-        t.fail("prune_samples", f"must be a whole number, got {n:g}")
+    if isinstance(t.data.get("prune_samples", 0), float):   # 3000.0 too: a count, as every count key
+        t.fail("prune_samples", f"must be a whole number, got {t.data['prune_samples']!r}")
     for k, (lo, hi) in SMOOTHING_RANGES.items():
         if not lo <= vals[k] <= hi:             # softmin's 0 is already out (positive)
             t.fail(k, f"must be between {lo:g} and {hi:g}{'' if k == 'prune_samples' else ' [m]'}, "
