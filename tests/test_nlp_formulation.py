@@ -85,6 +85,14 @@ def test_shipped_formulations_load_and_have_their_page():
     ('[solver]\nmethod = "sqp"\n[sqp]\nc1 = 1.5\n', "sqp.c1"),
     ('[solver]\nmethod = "sqp"\n[sqp]\nelastic_mode = 1\n', "sqp.elastic_mode"),
     ('[solver]\nmethod = "sqp"\n[sqp]\nconvexify_strategy = "flip"\n', "sqp.convexify_strategy"),
+    # CasADi 3.8.2 refuses "NONE" when the solver is made, fails every solve with eigen-*, and a
+    # memory of 0 kills the process (SIGFPE)
+    ('[solver]\nmethod = "sqp"\n[sqp]\nconvexify_strategy = "NONE"\n', "sqp.convexify_strategy"),
+    ('[solver]\nmethod = "sqp"\n[sqp]\nconvexify_strategy = "eigen-clip"\n', "sqp.convexify_strategy"),
+    ('[solver]\nmethod = "sqp"\n[sqp]\nconvexify_strategy = "eigen-reflect"\n', "sqp.convexify_strategy"),
+    ('[solver]\nmethod = "sqp"\n[sqp]\nmerit_memory = 0\n', "sqp.merit_memory"),
+    ('[solver]\nmethod = "sqp"\n[sqp]\nlbfgs_memory = 0\n', "sqp.lbfgs_memory"),
+    ('[solver]\nmethod = "sqp"\n[sqp]\nprint_time = true\n', "sqp.print_time"),
     ('[solver]\nmethod = "sqp"\n[sqp]\nprint_iteration = true\n', "sqp.print_iteration"),
     ('[solver]\nmethod = "sqp"\n[sqp]\nqpsol_options = {}\n', "sqp.qpsol_options"),
 ])

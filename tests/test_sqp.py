@@ -69,8 +69,9 @@ def test_ipopt_options_of_one_call_go_to_ipopt(pipes):
 
 def test_the_pipeline_under_sqp_verifies_as_under_ipopt():
     """``adequate_sqp`` on the paper instance: every start converges, ≥ 12 of 16 by the SQP
-    itself (15 measured; start 10's SQP stops at Search_Direction_Becomes_Too_Small, and Ipopt
-    solves it), ≥ 10 verified (12 under ``adequate``, seed 0); the grasp records name the solvers."""
+    itself (16 measured; with CasADi's tighter default tolerances one stopped at
+    Search_Direction_Becomes_Too_Small and Ipopt solved it), ≥ 10 verified (12 under
+    ``adequate``, seed 0); the grasp records name the solvers."""
     rep = run("paper_utah_mit_sphere", "adequate_sqp", 16, 0)
     assert sum(a.verified for a in rep.attempts) >= 10
     assert all(a.status == "Solve_Succeeded" for a in rep.attempts)
@@ -99,3 +100,57 @@ def test_every_shipped_sqp_option_passes_the_check():
         assert all(option_problem(k, v) is None for k, v in opts.items())
     assert "whole number" in option_problem("max_iter", 2.5)
     assert "set by cxopt" in option_problem("print_status", True)
+
+
+def _paper_form(tmp_path, base: str, extra: str):
+    path = tmp_path / f"{base}_sqp.toml"
+    from cxopt.paths import formulations_dir
+
+    path.write_text((formulations_dir() / f"{base}.toml").read_text() + extra)
+    return load_formulation(path)
+
+
+def test_the_solver_choosing_contacts_falls_back_to_ipopt_too(tmp_path):
+    """``complementarity``: a failed SQP solve is solved again by Ipopt; ``both``: the first
+    phase is Ipopt's (its options are), the polish SQP first."""
+    from cxopt.instance import load_instance
+    from cxopt.nlp import build_nlp
+
+    inst = load_instance("paper_utah_mit_sphere")
+    pipe = Pipeline(inst, "adequate", 16, 0)
+    x, contacts = _start(pipe, 0)
+    sqp = '\n[solver]\nmethod = "sqp"\n[sqp]\nmax_iter = 1\n'
+    form = _paper_form(tmp_path, "free_contacts", sqp)
+    comp = dataclasses.replace(form, contacts="complementarity")
+    res = build_nlp(inst, comp, jit=False).solve(x)
+    assert [(ph["solver"], ph["phase"]) for ph in res.phases] == [("sqp", "complementarity (sqp)"),
+                                                                  ("ipopt", "complementarity")]
+    both = build_nlp(inst, form, jit=False).solve(x)
+    assert [ph["solver"] for ph in both.phases][:2] == ["ipopt", "sqp"]
+    assert both.phases[1]["phase"] == "fixed (sqp)" and both.phases[2]["solver"] == "ipopt"
+
+
+def test_ipopt_options_refused_together_fail_before_any_sqp_solve(tmp_path):
+    """Under SQP, Ipopt runs only after an SQP failure: a pair of Ipopt options it refuses
+    together (Invalid_Option only when a solve starts) is the file's error when the NLP is built."""
+    from cxopt.nlp import build_nlp
+
+    form = _paper_form(tmp_path, "adequate_sqp", "")
+    bad = dataclasses.replace(form, ipopt={**form.ipopt, "mu_strategy": "monotone", "mehrotra_algorithm": "yes"})
+    with pytest.raises(FormulationError) as err:
+        build_nlp("paper_utah_mit_sphere", bad, jit=False, cache=False)
+    assert err.value.key == "ipopt" and "Invalid_Option" in err.value.problem
+    retry = dataclasses.replace(form, ipopt_retry={"mu_strategy": "monotone", "mehrotra_algorithm": "yes"})
+    with pytest.raises(FormulationError) as err:
+        build_nlp("paper_utah_mit_sphere", retry, jit=False, cache=False)
+    assert err.value.key == "ipopt_retry"
+
+
+def test_no_shift_is_cxopts_none(pipes):
+    """``convexify_strategy = "none"`` leaves CasADi's option out (it takes no such value): the
+    unshifted SQP, which solves the paper instance's first start too."""
+    _, sqp = pipes
+    form = dataclasses.replace(sqp.nlp.formulation, sqp={**sqp.nlp.formulation.sqp, "convexify_strategy": "none"})
+    x, contacts = _start(sqp, 0)
+    res = type(sqp.nlp)(sqp.nlp.compiled, formulation=form).solve(x, contacts=contacts)
+    assert res.success and [ph["solver"] for ph in res.phases] == ["sqp"]

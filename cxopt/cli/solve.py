@@ -64,8 +64,8 @@ def run(args) -> int:
             "instance": report.instance, "formulation": report.formulation, "seed": report.seed,
             "timings": report.timings, "verified_fraction": report.verified_fraction, "note": report.note,
             "grasps": [g.to_dict() for g in report.grasps],
-            "attempts": [{k: v for k, v in vars(a).items() if k not in ("grasp", "configuration")}
-                         for a in report.attempts]}, indent=1))
+            "attempts": [{**{k: v for k, v in vars(a).items() if k not in ("grasp", "configuration")},
+                          "solvers": a.grasp.solver.get("solvers", [])} for a in report.attempts]}, indent=1))
         return 0 if report.grasps else 1
     fewer = ""
     if len(report.attempts) < args.starts:

@@ -313,7 +313,7 @@ def build_nlp(instance, formulation: "str | Formulation" = "optimal", contacts=N
         per_payload = [sum(1 for c in contact_set(instance, contacts) if c[1] == j) for j in range(len(instance.payloads))]
         K = max([slots or default_slots(instance), *per_payload])
     nlp = NLP(compiled_nlp(instance, form, K, use_jit, cache), contacts, formulation=form, jit=use_jit, cache=cache)
-    nlp._solver(None)    # the first solver made here, as Ipopt's is (an SQP's set-up takes ~0.5–1.5 s)
+    nlp._solver(None)    # the first solver made (and an SQP formulation's Ipopt options checked) here
     return nlp
 
 

@@ -159,6 +159,27 @@ def check_linear_solvers(formulation) -> None:
                                    "(Ipopt ends every solve Invalid_Option): use mumps or spral")
 
 
+_SETS: dict[str, bool] = {}
+
+
+def option_set_runs(options: dict) -> bool:
+    """Ipopt runs with all of ``options`` together (one tiny solve, remembered per set): some
+    pairs are refused only when a solve starts (``Invalid_Option``; e.g. mehrotra_algorithm
+    with monotone μ), which a formulation solved by SQP first would meet only after an SQP
+    failure, in the middle of a run."""
+    key = repr(sorted(options.items()))
+    if key not in _SETS:
+        import casadi as ca
+
+        x = ca.SX.sym("x")
+        probe = ca.nlpsol("option_set_probe", "ipopt", {"x": x, "f": (x - 1) ** 2},
+                          {"ipopt": {**options, "print_level": 0, "sb": "yes"},
+                           "print_time": False, "error_on_fail": False})
+        probe(x0=0.0)
+        _SETS[key] = probe.stats().get("return_status") != "Invalid_Option"
+    return _SETS[key]
+
+
 def _source(formulation):
     """What a formulation's error names: its file, or its name when it has none."""
     return getattr(formulation, "path", None) or getattr(formulation, "name", None)

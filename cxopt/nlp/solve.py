@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import FormulationError, InputError
 from .contacts import contact_set
-from .ipopt_check import raise_for_options
+from .ipopt_check import option_set_runs, raise_for_options
 from .result import CONSTANT_INFEASIBLE, NO_CONTACTS, PHASE1_OPTIONS, ContactResult, NLPResult
 from .setting import Setting, contact_setting, full_start, with_offsets
 from .sqp import METHODS, NAME as SQP_NAME, make_sqp, option_problem as sqp_option_problem
@@ -214,7 +214,8 @@ class NLP:
                 self._phase1_solver = self._solver(opts)
             res = self._run(self._phase1_solver, x, z0, ref, self._setting(active, True), t0, phases)
         else:
-            res = self._run(solver, x, z0, ref, self._setting(active, True), t0, phases)
+            st = self._setting(active, True)
+            res = self._fallback(self._run(solver, x, z0, ref, st, t0, phases), options, x, z0, ref, st, t0, phases)
         if choose == "both" and res.status not in (CONSTANT_INFEASIBLE, NO_CONTACTS):
             names = [p.name for p in self.instance.payloads]
             chosen = frozenset((c.link, names.index(c.payload)) for c in res.contacts)
@@ -223,18 +224,22 @@ class NLP:
             res = self._retry(res, st, options, first.x, first.z, ref, t0, phases)
         return res
 
+    def _fallback(self, res: NLPResult, options, x, z0, ref, st: Setting, t0, phases) -> NLPResult:
+        """A failed SQP solve solved again from the same start by Ipopt with the formulation's
+        options; any other result as it is (its phase renamed ``"<phase> (sqp)"``)."""
+        if res.success or res.status in (CONSTANT_INFEASIBLE, NO_CONTACTS) or phases[-1]["solver"] != "sqp":
+            return res
+        phases[-1]["phase"] += " (sqp)"
+        return self._run(self._ipopt(options), x, z0, ref, st, t0, phases)
+
     def _retry(self, res: NLPResult, st: Setting, options, x, z0, ref, t0, phases) -> NLPResult:
         """A fixed-contact solve that failed (not for statuses decided before any solver ran):
-        an SQP's is solved again by Ipopt with the formulation's options; a failed Ipopt solve
-        once more from the same start with its ``ipopt_retry`` options (with
+        an SQP's is solved again by Ipopt (:meth:`_fallback`); a failed Ipopt solve once more
+        from the same start with the formulation's ``ipopt_retry`` options (with
         ``ipopt_retry_mesh`` over them when :attr:`reads_mesh`)."""
+        res = self._fallback(res, options, x, z0, ref, st, t0, phases)
         if res.success or res.status in (CONSTANT_INFEASIBLE, NO_CONTACTS):
             return res
-        if phases[-1]["solver"] == "sqp":
-            phases[-1]["phase"] = "fixed (sqp)"
-            res = self._run(self._ipopt(options), x, z0, ref, st, t0, phases)
-            if res.success:
-                return res
         retry = self.formulation.retry_for(self.reads_mesh)
         if not retry:
             return res
@@ -314,6 +319,7 @@ class NLP:
             return self._ipopt(options)
         key = "sqp " + repr(sorted(form.sqp.items()))
         if key not in self.compiled.variants:
+            self._check_fallback_options()
             try:
                 self.compiled.variants[key] = make_sqp(self.compiled, form.sqp)
             except RuntimeError:
@@ -323,6 +329,21 @@ class NLP:
                         raise FormulationError(form.path or form.name, f"sqp.{k}", problem) from None
                 raise
         return self.compiled.variants[key]
+
+    def _check_fallback_options(self) -> None:
+        """Ipopt's options under an SQP formulation, checked as a set before any solve (Ipopt
+        runs only after an SQP failure): a :class:`FormulationError` naming the table."""
+        from .compile import ipopt_options
+
+        mesh = self.reads_mesh
+        first = ipopt_options(self.formulation, mesh)
+        retry = self.formulation.retry_for(mesh)
+        for table, opts in (("ipopt", first), ("ipopt_retry", {**first, **retry} if retry else None)):
+            if opts is not None and not option_set_runs(opts):
+                raise FormulationError(self.formulation.path or self.formulation.name, table,
+                                       "Ipopt refuses these options together (Invalid_Option), e.g. "
+                                       "mehrotra_algorithm with monotone μ" + (", the retry's [ipopt_retry] "
+                                       "over [ipopt]" if table == "ipopt_retry" else ""))
 
     def _ipopt(self, options):
         """The Ipopt solver with the formulation's options and ``options`` over them."""

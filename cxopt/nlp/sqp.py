@@ -5,12 +5,16 @@ programming: each iteration one convex QP in the step (the Lagrangian's exact He
 linearised rows and the bounds), solved by ProxQP (or ``qrqp`` / ``qpOASES``), then an ℓ1-merit
 line search. It calls the same compiled oracles as Ipopt (:mod:`cxopt.nlp.compile`): the
 objective gradient and constraint Jacobian through a ``jac_fg`` wrapper, and the Lagrangian's
-Hessian made symmetric from Ipopt's upper triangle. A start the SQP does not solve is solved
-again by Ipopt (:meth:`cxopt.nlp.solve.NLP.solve`), so SQP only ever makes a solve faster or
-leaves it as it was. Measured in ``formulations/adequate_sqp.md``.
+Hessian made symmetric from Ipopt's upper triangle, shifted to positive definite by CasADi's
+``regularize`` strategy unless ``convexify_strategy = "none"``. A start the SQP does not solve
+is solved again by Ipopt (:meth:`cxopt.nlp.solve.NLP.solve`): its result is then Ipopt's, its
+time the two solves'. Where the SQP does solve a start, its point is the SQP's (on the paper
+instance within 2 mrad of Ipopt's); whether it is faster depends on the programme: measured in
+``formulations/adequate_sqp.md`` (faster on the paper's 4-D instance, 5–7× slower on 19-D ones).
 
 :func:`sqp_options` checks a formulation's ``[sqp]`` table: each key one of ``sqpmethod``'s
-own number, whole-number, boolean or string options (CasADi's list), of its type and range.
+own number, whole-number, boolean or string options (CasADi's list), of its type and range;
+values CasADi 3.8 crashes on are refused (:data:`_REFUSED`).
 """
 
 from __future__ import annotations
@@ -27,10 +31,17 @@ QP_SOLVERS = ("proxqp", "qrqp", "qpoases")
 QP_OPTIONS = {"proxqp": {"error_on_fail": False, "proxqp": {"max_iter": 200}},
               "qrqp": {"error_on_fail": False, "print_iter": False, "print_header": False, "print_info": False},
               "qpoases": {"error_on_fail": False, "printLevel": "none"}}
-SQP_DEFAULTS = {"qpsol": "proxqp", "max_iter": 50}
+# the shift keeps each QP convex: without it, on utah_mit_sphere one start's iterates diverged
+# (|z| ~1e17) and one solve took 158 s inside ProxQP (formulations/adequate_sqp.md)
+SQP_DEFAULTS = {"qpsol": "proxqp", "max_iter": 50, "convexify_strategy": "regularize"}
 _FORCED = ("print_header", "print_iteration", "print_status")
+# "none": no shift (cxopt's word: CasADi takes no value for it, the option is left out)
 _CHOICES = {"qpsol": QP_SOLVERS, "hessian_approximation": ("exact", "limited-memory"),
-            "convexify_strategy": ("NONE", "regularize", "eigen-reflect", "eigen-clip")}
+            "convexify_strategy": ("regularize", "none")}
+# CasADi 3.8.2: eigen-reflect and eigen-clip end every solve in a RuntimeError from stats()
+# ("basic_string: construction from null"); a memory of 0 kills the process (SIGFPE)
+_REFUSED = {"convexify_strategy": ("eigen-reflect", "eigen-clip")}
+_AT_LEAST_ONE = ("merit_memory", "lbfgs_memory")
 _OPEN_UNIT = ("beta", "c1")   # line-search factors in (0, 1)
 _TYPES = {"OT_DOUBLE": "a number", "OT_INT": "a whole number", "OT_BOOL": "true or false", "OT_STRING": "a string"}
 
@@ -41,7 +52,8 @@ def option_problem(key: str, value) -> str | None:
     if key in _FORCED:
         return "is set by cxopt (the solver is always silent)"
     if key not in names:
-        return "is not an option of CasADi's sqpmethod (see its documentation)"
+        return ("is not one of CasADi's sqpmethod options (its general solver options, e.g. "
+                "print_time, are set by cxopt)")
     kind = ca.nlpsol_option_type("sqpmethod", key)
     if kind not in _TYPES:
         return f"cannot be set from a formulation (its type is {kind})"
@@ -50,6 +62,9 @@ def option_problem(key: str, value) -> str | None:
           "OT_BOOL": isinstance(value, bool), "OT_STRING": isinstance(value, str)}[kind]
     if not ok:
         return f"must be {_TYPES[kind]}, got {value!r}"
+    if key in _REFUSED and value in _REFUSED[key]:
+        return (f"{value!r} is refused: CasADi {ca.__version__}'s sqpmethod fails every solve with it "
+                f"(one of {', '.join(_CHOICES[key])})")
     if key in _CHOICES and value not in _CHOICES[key]:
         return f"must be one of {', '.join(_CHOICES[key])}, got {value!r}"
     if kind in ("OT_DOUBLE", "OT_INT"):
@@ -57,6 +72,8 @@ def option_problem(key: str, value) -> str | None:
             return f"must be a finite number ≥ 0, got {value!r}"
         if kind == "OT_INT" and value > 2**31 - 1:
             return f"must be at most {2**31 - 1}, got {value!r}"
+        if key in _AT_LEAST_ONE and value < 1:
+            return f"must be at least 1, got {value!r}"
         if key in _OPEN_UNIT and not 0 < value < 1:
             return f"must be between 0 and 1 (exclusive), got {value!r}"
     return None
@@ -77,6 +94,8 @@ def make_sqp(compiled, options: dict) -> ca.Function:
     """The SQP solver of ``compiled`` (:class:`~cxopt.nlp.compile.CompiledNLP`) with
     ``options`` over :data:`SQP_DEFAULTS`; called like the Ipopt solver (x0, p, lbx, ubx, lbg, ubg)."""
     opts = {**SQP_DEFAULTS, **options}
+    if opts["convexify_strategy"] == "none":
+        del opts["convexify_strategy"]
     S = compiled.solver
     o = {"grad_f": S.get_function("nlp_grad_f"), "jac_g": S.get_function("nlp_jac_g"),
          "hess_lag": S.get_function("nlp_hess_l"), **compiled.oracles}

@@ -47,7 +47,8 @@ def measure(instance_name: str, starts: int, variant: str, seed: int = 0, formul
     if variant == "nojit":
         jit = False
     elif variant == "lbfgs":
-        form = dataclasses.replace(form, ipopt={**form.ipopt, "hessian_approximation": "limited-memory"})
+        form = dataclasses.replace(form, ipopt={**form.ipopt, "hessian_approximation": "limited-memory"},
+                                   sqp={**form.sqp, "hessian_approximation": "limited-memory"} if form.solver == "sqp" else {})
     elif variant == "ipopt":
         form = dataclasses.replace(form, solver="ipopt", sqp={})
     t0 = time.perf_counter()

@@ -309,6 +309,7 @@ class Pipeline:
         t0 = time.perf_counter()
         cfg, ver, reasons, exact = self._check(res)
         solve_time, iterations, offsets = res.wall_time, res.iterations, {}
+        solvers = [ph["solver"] for ph in res.phases if ph["solver"]]      # every run, refinements too
         rounds, restarted = 0, False
         while rounds < REFINE_ROUNDS and self._refinable(res, ver, exact, restart=not restarted):
             restarted = restarted or self._stalled(res, ver)
@@ -317,12 +318,13 @@ class Pipeline:
             again = self.nlp.solve(res, REFINE_OPTIONS, contacts=contacts, offsets=offsets)
             t0 += time.perf_counter() - t1            # verify_time: checks and loads, not this solve
             solve_time, iterations = solve_time + again.wall_time, iterations + again.iterations
+            solvers += [ph["solver"] for ph in again.phases if ph["solver"]]
             res, rounds = again, rounds + 1
             cfg, ver, reasons, exact = self._check(res)
         one = len(inst.payloads) == 1
         refined = {(lk if one else f"{lk}|{pl}"): round(v * 1e3, 4) for (lk, pl), v in offsets.items()}
         solver = {"method": "nlp", "formulation": self.nlp.formulation.name, "status": res.status,
-                  "solvers": [ph["solver"] for ph in res.phases if ph["solver"]],
+                  "solvers": solvers,
                   "success": bool(res.success), "iterations": int(iterations), "time": float(solve_time),
                   "seed": self.seed, "start": i, "objective": float(res.objective),
                   **({"refined_offsets_mm": refined, "refinements": rounds} if rounds else {}),
