@@ -37,6 +37,28 @@ def test_warm_starts_are_reproducible(paper):
     assert [s.score for s in a] == sorted((s.score for s in a), reverse=True)
 
 
+@pytest.mark.parametrize("name", ["paper_utah_mit_sphere", "allegro_sphere"])
+def test_a_fingers_distances_are_reused_only_when_the_fingers_move_apart(name):
+    """The warm starter reuses each finger sample's distances in every combination when no
+    finger's joints move another finger's or the palm's links: the same starts, contacts and
+    scores as with every combination's distances computed again; a link moved by another
+    finger's joints turns the reuse off."""
+    inst = load_instance(name)
+    settings = WarmStartSettings(poses=4, samples_per_finger=64, combinations_per_pose=32)
+    fast, slow = WarmStarter(inst, settings), WarmStarter(inst, settings)
+    assert fast.fingers_apart
+    slow.fingers_apart = False
+    a, b = fast.starts(8, seed=2), slow.starts(8, seed=2)
+    assert len(a) == len(b) > 0
+    for u, v in zip(a, b):
+        assert np.array_equal(u.x, v.x) and u.score == v.score
+        assert [(c.link, c.distance, c.point.tolist(), c.normal.tolist()) for c in u.contacts] == \
+               [(c.link, c.distance, c.point.tolist(), c.normal.tolist()) for c in v.contacts]
+    f, g = fast.fingers[:2]
+    fast.finger_links[g] = fast.finger_links[g] + fast.finger_links[f][-1:]   # g now carries a link of f
+    assert not fast._fingers_move_their_own_links()
+
+
 @pytest.mark.parametrize("name, settings", [
     ("paper_utah_mit_sphere", WarmStartSettings()),
     ("utah_mit_sphere", WarmStartSettings(poses=8, samples_per_finger=128, combinations_per_pose=64))])

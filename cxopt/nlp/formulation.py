@@ -27,7 +27,7 @@ SET_MODES = ("hard", "penalty", "off")
 SINGULARITY_MODES = ("hard", "barrier", "off")
 QUALITY_MODES = ("objective", "constraint", "off")
 HESSIANS = ("exact", "limited-memory")
-MAX_FIXED_POSE_COMBINATIONS = 1_000_000   # a draw costs ~0.3 ms (exact distances and quality): 10⁶ take ~5 min
+MAX_FIXED_POSE_COMBINATIONS = 1_000_000   # a draw costs ~0.15–0.3 ms (collision, quality): 10⁶ take minutes
 # the linear solvers of CasADi's Ipopt: mumps and spral built in; HSL's need its library (libhsl,
 # not on PyPI or Debian) at run time, else the first solve ends Invalid_Option, which cxopt reports
 # as this file's error; pardiso is left out (without its library CasADi's Ipopt crashed)

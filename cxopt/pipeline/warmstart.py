@@ -122,6 +122,25 @@ class WarmStarter:
                       for i, a in enumerate(self.fingers) for b in self.fingers[i + 1:]]
         self.pose_idx = [k for k, c in enumerate(self.space.coordinates) if c.kind != "joint"]
         self.finger_idx = {f: self.space.indices(finger=f) for f in self.fingers}
+        self.fingers_apart = self._fingers_move_their_own_links()
+
+    def _fingers_move_their_own_links(self) -> bool:
+        """No finger's coordinates move a link of another finger or of the palm: a finger
+        sample's distances then hold in every combination of samples at that payload pose."""
+        hand = self.instance.hand
+        model, objects = hand.model, hand.collision_model.geometryObjects
+        joint_of_q = {i: J for J in range(1, model.njoints)
+                      for i in range(model.joints[J].idx_q, model.joints[J].idx_q + model.joints[J].nq)}
+
+        def moved_by(link: str) -> set[int]:
+            return {int(J) for g in hand.link_geometries.get(link, []) for J in model.supports[objects[g].parentJoint]}
+
+        for f in self.fingers:
+            mine = {joint_of_q[self.space.coordinates[k].index] for k in self.finger_idx[f]}
+            others = [lk for g in self.fingers if g != f for lk in self.finger_links[g]] + self.palm_links
+            if any(mine & moved_by(lk) for lk in others):
+                return False
+        return True
 
     def _scaled(self, idx: list[int], u: np.ndarray) -> np.ndarray:
         lo, hi = self.space.lower[idx], self.space.upper[idx]
@@ -243,7 +262,11 @@ class WarmStarter:
                 cfg = self.space.point(x)
                 if any(p.contains(cfg) for p in self.pairs):
                     continue
-                found = [self.finder.link_distance(cfg, d.link, d.payload) for d in contacts]
+                # each picked distance is the one at x already when a finger's links move with
+                # its own joints only (the payloads are at this pose): 0.55 of the time at the
+                # paper instance's one pose, the same starts
+                found = contacts if self.fingers_apart else [
+                    self.finder.link_distance(cfg, d.link, d.payload) for d in contacts]
                 centers = [cfg.payload_center(j) for j in range(len(self.instance.payloads))]
                 out.append((x, tuple(found), self.quality.wrenches(found, centers)))
         return self._best(out, k)
