@@ -144,6 +144,14 @@ def test_ipopt_options_refused_together_fail_before_any_sqp_solve(tmp_path):
     with pytest.raises(FormulationError) as err:
         build_nlp("paper_utah_mit_sphere", retry, jit=False, cache=False)
     assert err.value.key == "ipopt_retry"
+    # also when the bad formulation shares a programme (and its SQP) already built for a good one
+    from cxopt.instance import load_instance
+
+    inst = load_instance("paper_utah_mit_sphere")
+    build_nlp(inst, form, jit=False)
+    with pytest.raises(FormulationError) as err:
+        build_nlp(inst, bad, jit=False)
+    assert err.value.key == "ipopt"
 
 
 def test_no_shift_is_cxopts_none(pipes):

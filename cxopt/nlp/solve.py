@@ -65,6 +65,7 @@ class NLP:
         self._settings: dict = {}
         self._default_solver = None
         self._phase1_solver = None
+        self._fallback_checked = False
 
     def with_contacts(self, contacts) -> "NLP":
         """The same compiled programme with another default contact set."""
@@ -317,9 +318,11 @@ class NLP:
                                    f"must be one of {', '.join(METHODS)}, got {form.solver!r}")
         if form.solver == "ipopt" or options:
             return self._ipopt(options)
+        if not self._fallback_checked:          # per formulation: another may share the programme
+            self._check_fallback_options()
+            self._fallback_checked = True
         key = "sqp " + repr(sorted(form.sqp.items()))
         if key not in self.compiled.variants:
-            self._check_fallback_options()
             try:
                 self.compiled.variants[key] = make_sqp(self.compiled, form.sqp)
             except RuntimeError:
@@ -341,9 +344,10 @@ class NLP:
         for table, opts in (("ipopt", first), ("ipopt_retry", {**first, **retry} if retry else None)):
             if opts is not None and not option_set_runs(opts):
                 raise FormulationError(self.formulation.path or self.formulation.name, table,
-                                       "Ipopt refuses these options together (Invalid_Option), e.g. "
-                                       "mehrotra_algorithm with monotone μ" + (", the retry's [ipopt_retry] "
-                                       "over [ipopt]" if table == "ipopt_retry" else ""))
+                                       "Ipopt refuses these options together (Invalid_Option): options it "
+                                       "refuses together (mehrotra_algorithm with monotone μ) or a "
+                                       "linear_solver whose library is not installed" + (
+                                           ", the retry's [ipopt_retry] over [ipopt]" if table == "ipopt_retry" else ""))
 
     def _ipopt(self, options):
         """The Ipopt solver with the formulation's options and ``options`` over them."""

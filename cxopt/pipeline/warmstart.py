@@ -263,8 +263,8 @@ class WarmStarter:
                 if any(p.contains(cfg) for p in self.pairs):
                     continue
                 # each picked distance is the one at x already when a finger's links move with
-                # its own joints only (the payloads are at this pose): 0.55 of the time at the
-                # paper instance's one pose, the same starts
+                # its own joints only (the payloads are at this pose): the same starts, ~0.92 of
+                # the time at the paper instance's one pose
                 found = contacts if self.fingers_apart else [
                     self.finder.link_distance(cfg, d.link, d.payload) for d in contacts]
                 centers = [cfg.payload_center(j) for j in range(len(self.instance.payloads))]
