@@ -79,7 +79,14 @@ class CompiledNLP:
     geometry: ca.Function
     nlp: dict = field(default_factory=dict)        # the nlpsol programme (x, p, f, g)
     oracles: dict = field(default_factory=dict)    # nlpsol's grad_f / jac_g / hess_lag options given
-    variants: dict = field(default_factory=dict)   # Ipopt option sets -> solver (same functions)
+    variants: dict = field(default_factory=dict)   # option sets -> solver (Ipopt's, an SQP's; same functions)
+
+    def derivative_oracles(self) -> dict:
+        """``grad_f``, ``jac_g``, ``hess_lag`` (Ipopt's triangle): the functions a solver made
+        for this programme is given, those in :attr:`oracles` over the first solver's own."""
+        return {**{opt: self.solver.get_function(name) for opt, name in
+                   (("grad_f", "nlp_grad_f"), ("jac_g", "nlp_jac_g"), ("hess_lag", "nlp_hess_l"))},
+                **self.oracles}
 
 
 def ipopt_options(form, mesh: bool = False) -> dict:

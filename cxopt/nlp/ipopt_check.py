@@ -128,35 +128,6 @@ def raise_for_options(options: dict, formulation) -> None:
 
 
 HSL_SOLVERS = ("ma27", "ma57", "ma77", "ma86", "ma97")   # need HSL's libhsl at run time
-_LOADS: dict[str, bool] = {}
-
-
-def linear_solver_loads(name: str) -> bool:
-    """Ipopt can run with linear solver ``name`` here (one tiny solve, once a process)."""
-    if name not in _LOADS:
-        import casadi as ca
-
-        x = ca.SX.sym("x")
-        probe = ca.nlpsol("linear_solver_probe", "ipopt", {"x": x, "f": (x - 1) ** 2},
-                          {"ipopt": {"linear_solver": name, "print_level": 0, "sb": "yes"},
-                           "print_time": False, "error_on_fail": False})
-        probe(x0=0.0)
-        _LOADS[name] = probe.stats().get("return_status") != "Invalid_Option"
-    return _LOADS[name]
-
-
-def check_linear_solvers(formulation) -> None:
-    """A :class:`~cxopt.errors.FormulationError` naming the table and key of an HSL linear
-    solver in ``formulation`` whose library is not installed, before any solve: Ipopt would end
-    every solve that uses it ``Invalid_Option`` (a retry's only when some first solve fails)."""
-    from ..errors import FormulationError
-
-    for table in _TABLES:
-        name = getattr(formulation, table, {}).get("linear_solver")
-        if name in HSL_SOLVERS and not linear_solver_loads(name):
-            raise FormulationError(_source(formulation), f"{table}.linear_solver",
-                                   f"{name!r} needs HSL's library (libhsl), which is not installed here "
-                                   "(Ipopt ends every solve Invalid_Option): use mumps or spral")
 
 
 _SETS: dict[str, bool] = {}
@@ -178,6 +149,25 @@ def option_set_runs(options: dict) -> bool:
         probe(x0=0.0)
         _SETS[key] = probe.stats().get("return_status") != "Invalid_Option"
     return _SETS[key]
+
+
+def linear_solver_loads(name: str) -> bool:
+    """Ipopt can run with linear solver ``name`` here (one tiny solve, once a process)."""
+    return option_set_runs({"linear_solver": name})
+
+
+def check_linear_solvers(formulation) -> None:
+    """A :class:`~cxopt.errors.FormulationError` naming the table and key of an HSL linear
+    solver in ``formulation`` whose library is not installed, before any solve: Ipopt would end
+    every solve that uses it ``Invalid_Option`` (a retry's only when some first solve fails)."""
+    from ..errors import FormulationError
+
+    for table in _TABLES:
+        name = getattr(formulation, table, {}).get("linear_solver")
+        if name in HSL_SOLVERS and not linear_solver_loads(name):
+            raise FormulationError(_source(formulation), f"{table}.linear_solver",
+                                   f"{name!r} needs HSL's library (libhsl), which is not installed here "
+                                   "(Ipopt ends every solve Invalid_Option): use mumps or spral")
 
 
 def _source(formulation):

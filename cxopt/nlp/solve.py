@@ -369,13 +369,10 @@ class NLP:
 
     def _make_solver(self, opts):
         opts["print_level"], opts["sb"] = 0, "yes"
-        S = self.compiled.solver
-        oracles = {opt: S.get_function(name) for opt, name in
-                   (("grad_f", "nlp_grad_f"), ("jac_g", "nlp_jac_g"), ("hess_lag", "nlp_hess_l"))}
-        oracles.update(self.compiled.oracles)
         try:
             return ca.nlpsol("cxopt_nlp", "ipopt", self.compiled.nlp, {
-                "ipopt": opts, "print_time": False, "error_on_fail": False, "calc_lam_p": False, **oracles})
+                "ipopt": opts, "print_time": False, "error_on_fail": False, "calc_lam_p": False,
+                **self.compiled.derivative_oracles()})
         except RuntimeError:
             raise_for_options(opts, self.formulation)    # a bad option: which one, in which file
             raise

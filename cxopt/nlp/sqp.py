@@ -96,9 +96,7 @@ def make_sqp(compiled, options: dict) -> ca.Function:
     opts = {**SQP_DEFAULTS, **options}
     if opts["convexify_strategy"] == "none":
         del opts["convexify_strategy"]
-    S = compiled.solver
-    o = {"grad_f": S.get_function("nlp_grad_f"), "jac_g": S.get_function("nlp_jac_g"),
-         "hess_lag": S.get_function("nlp_hess_l"), **compiled.oracles}
+    o = compiled.derivative_oracles()
     nlp = compiled.nlp
     X, P = ca.MX.sym("x", nlp["x"].sparsity()), ca.MX.sym("p", nlp["p"].sparsity())
     f, grad = o["grad_f"](X, P)
