@@ -130,6 +130,14 @@ def raise_for_options(options: dict, formulation) -> None:
 HSL_SOLVERS = ("ma27", "ma57", "ma77", "ma86", "ma97")   # need HSL's libhsl at run time
 
 
+def invalid_option_problem(retry: bool) -> str:
+    """What a formulation's error says when Ipopt ended ``Invalid_Option`` (``retry``: the
+    retry's options, ``[ipopt_retry]`` over ``[ipopt]``)."""
+    return ("Ipopt refused an option (Invalid_Option): a linear_solver whose library (HSL's libhsl) "
+            "is not installed, an option value out of its range, or options it refuses together "
+            "(mehrotra_algorithm with monotone μ" + (", the retry's [ipopt_retry] over [ipopt])" if retry else ")"))
+
+
 _SETS: dict[str, bool] = {}
 
 

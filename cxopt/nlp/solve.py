@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import FormulationError, InputError
 from .contacts import contact_set
-from .ipopt_check import option_set_runs, raise_for_options
+from .ipopt_check import invalid_option_problem, option_set_runs, raise_for_options
 from .result import CONSTANT_INFEASIBLE, NO_CONTACTS, PHASE1_OPTIONS, ContactResult, NLPResult
 from .setting import Setting, contact_setting, full_start, with_offsets
 from .sqp import METHODS, NAME as SQP_NAME, make_sqp, option_problem as sqp_option_problem
@@ -344,10 +344,7 @@ class NLP:
         for table, opts in (("ipopt", first), ("ipopt_retry", {**first, **retry} if retry else None)):
             if opts is not None and not option_set_runs(opts):
                 raise FormulationError(self.formulation.path or self.formulation.name, table,
-                                       "Ipopt refuses these options together (Invalid_Option): options it "
-                                       "refuses together (mehrotra_algorithm with monotone μ) or a "
-                                       "linear_solver whose library is not installed" + (
-                                           ", the retry's [ipopt_retry] over [ipopt]" if table == "ipopt_retry" else ""))
+                                       invalid_option_problem(table == "ipopt_retry"))
 
     def _ipopt(self, options):
         """The Ipopt solver with the formulation's options and ``options`` over them."""
@@ -395,10 +392,7 @@ class NLP:
         if name == "ipopt" and str(stats.get("return_status", "")) == "Invalid_Option":
             retry = bool(phases) and phases[-1]["phase"] == "fixed (first try)"
             raise FormulationError(self.formulation.path or "formulation", "ipopt_retry" if retry else "ipopt",
-                                   "Ipopt refused an option (Invalid_Option): a linear_solver whose library "
-                                   "(HSL's libhsl) is not installed, an option value out of its range, or "
-                                   "options it refuses together (mehrotra_algorithm with monotone μ"
-                                   + (", the retry's [ipopt_retry] over [ipopt])" if retry else ")"))
+                                   invalid_option_problem(retry))
         phases.append({"phase": phase, "solver": name, "status": str(stats.get("return_status", "")),
                        "iterations": iterations_of(stats), "time": time.perf_counter() - t_run})
         return self._result(np.array(sol["x"]).reshape(-1), bool(stats.get("success", False)),

@@ -60,7 +60,6 @@ REFINE_ROUNDS = 2        # exact-distance refinements per start at most
 STALLED_QUALITY = 1e-4
 
 
-SOLVER_LABELS = {"ipopt": "Ipopt", "sqp": "SQP"}   # a failed solve's reason names its solver
 MAX_STARTS = 100_000       # the warm starter samples ~100 candidates a start: 10⁷ starts is all the memory
 
 
@@ -194,8 +193,7 @@ class Pipeline:
         elif res.status in (CONSTANT_INFEASIBLE, NO_CONTACTS):       # decided before Ipopt ran
             reasons = [f"{res.status} (before Ipopt ran): {res.stats.get('reason', '')}"]
         else:
-            last = res.phases[-1]["solver"] if res.phases else "ipopt"
-            reasons = [f"{SOLVER_LABELS.get(last, 'Ipopt')}: {res.status}"]
+            reasons = [f"Ipopt: {res.status}"]     # a failed SQP solve is always solved again by Ipopt
         ver = self.verifier.verify(cfg)
         reasons += ver.reasons
         names = [p.name for p in inst.payloads]
