@@ -24,15 +24,19 @@ STARTS, SEED = 16, 0
 
 
 def test_allegro_ball_starts_verify_under_both_formulations():
-    """≥ 80 % of the 16 starts verified on Allegro + ball, `optimal` and `adequate` (the issue's
-    fraction); their median local solves printed with the ratio."""
+    """≥ 80 % of the 16 starts verified on Allegro + ball, `optimal`, `adequate` and
+    `adequate_geometry` (the issue's fraction), the last's best Q within 10⁻³ of `adequate`'s
+    (the same grasps when measured); their median local solves printed with the ratios."""
     from cxopt.pipeline.bench import bench, to_markdown
 
-    rows = bench(["allegro_sphere"], STARTS, SEED, formulations=("optimal", "adequate"))
-    print("\n" + to_markdown(rows, f"bench(['allegro_sphere'], {STARTS}, {SEED}, optimal, adequate)"))
-    opt, adq = rows
+    rows = bench(["allegro_sphere"], STARTS, SEED, formulations=("optimal", "adequate", "adequate_geometry"))
+    print("\n" + to_markdown(rows, f"bench(['allegro_sphere'], {STARTS}, {SEED}, optimal, adequate, "
+                                   "adequate_geometry)"))
+    opt, adq, geo = rows
     print(f"median local solve: optimal {opt['median_ms']:.1f} ms, adequate {adq['median_ms']:.1f} ms, "
-          f"ratio {adq['median_ms'] / opt['median_ms']:.2f}")
+          f"adequate_geometry {geo['median_ms']:.1f} ms (goals 30 and 5 ms); ratios adequate/optimal "
+          f"{adq['median_ms'] / opt['median_ms']:.2f}, adequate_geometry/adequate {geo['median_ms'] / adq['median_ms']:.2f}")
+    assert abs(geo["best_q"] - adq["best_q"]) <= 1e-3, (geo, adq)
     for r in rows:
         assert r["starts"] == STARTS
         assert r["verified"] >= 0.8 * STARTS, r

@@ -127,24 +127,25 @@ def test_the_settings_key_has_every_setting_and_no_label():
                     dataclasses.replace(base, ipopt={**base.ipopt, "tol": 1e-4}),
                     dataclasses.replace(base, quality_floor=0.02), dataclasses.replace(base, self_collision="off"),
                     dataclasses.replace(base, fixed_pose_combinations=2048),
-                    dataclasses.replace(base, solver="sqp"), dataclasses.replace(base, solver="sqp", sqp={"max_iter": 9})):
+                    dataclasses.replace(base, solver="sqp"), dataclasses.replace(base, solver="sqp", sqp={"max_iter": 9}),
+                    dataclasses.replace(base, solver="dense_sqp"), dataclasses.replace(base, fallback="adequate")):
         assert changed.settings_key != base.settings_key
     labels = dataclasses.replace(base, name="other", description="", path=None)
     assert labels.settings_key == base.settings_key
 
 
 def test_unset_keys_leave_the_settings_key_as_before_they_existed():
-    """``fixed_pose_combinations`` unset (``optimal``, ``free_contacts``) and the solver left
-    Ipopt without ``[sqp]`` options are not hashed: the settings keys, and so the batch files'
+    """``fixed_pose_combinations`` unset (``optimal``, ``free_contacts``), the solver left
+    Ipopt without ``[sqp]`` options and no ``solver.fallback`` are not hashed: the settings keys, and so the batch files'
     content digests, are those of before the keys."""
     from cxopt.nlp.formulation import _content_hash
 
     for name in ("optimal", "free_contacts", "adequate"):
         form = load_formulation(name)
         before = {k: v for k, v in dataclasses.asdict(form).items()
-                  if k not in ("path", "name", "description", "solver", "sqp")
+                  if k not in ("path", "name", "description", "solver", "sqp", "fallback")
                   and not (k == "fixed_pose_combinations" and v is None)}
-        assert form.solver == "ipopt" and not form.sqp and form.settings_key == _content_hash(before)
+        assert form.solver == "ipopt" and not form.sqp and not form.fallback and form.settings_key == _content_hash(before)
 
 
 def test_retry_options(tmp_path):

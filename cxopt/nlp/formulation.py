@@ -20,6 +20,7 @@ from ..errors import FormulationError
 from ..paths import formulations_dir
 from ..textfile import usable_path
 from ..tomlread import Table, load_toml
+from . import dense_sqp
 from .sqp import METHODS, sqp_options
 
 CONTACT_CHOICES = ("warm_start", "complementarity", "both")
@@ -119,9 +120,13 @@ class Formulation:
     ipopt_retry_mesh: dict = field(default_factory=dict)
     # the warm starter's draws at a fixed payload pose (None: as at each sampled free pose)
     fixed_pose_combinations: int | None = None
-    # "sqp": each start solved first by SQP with these sqpmethod options, by Ipopt if that fails
+    # "sqp" / "dense_sqp": each start solved first by CasADi's sqpmethod (options: sqp) or by
+    # cxopt's dense SQP (options: sqp, its own), by Ipopt if that fails
     solver: str = "ipopt"
     sqp: dict = field(default_factory=dict)
+    # a formulation (name or path) that solves a start again when this one's grasp does not verify
+    # or its exact quality is under max(Q_min, quality_floor) (cxopt.pipeline.run); "": none
+    fallback: str = ""
 
     @property
     def key(self) -> str:
@@ -129,7 +134,7 @@ class Formulation:
         solve-time parameters): two formulations with the same key share a compiled NLP."""
         d = self._settings()
         for k in ("weights", "ipopt", "ipopt_retry", "ipopt_mesh", "ipopt_retry_mesh", "quality_floor",
-                  "fixed_pose_combinations", "solver", "sqp"):
+                  "fixed_pose_combinations", "solver", "sqp", "fallback"):
             d.pop(k, None)
         d["smoothing"].pop("complementarity")
         return _content_hash(d)
@@ -152,6 +157,10 @@ class Formulation:
             d.pop("fixed_pose_combinations")
         if d["solver"] == "ipopt" and not d["sqp"]:
             d.pop("solver"), d.pop("sqp")
+        if not d["fallback"]:
+            d.pop("fallback")
+        else:       # what the fallback gives is part of this formulation's grasps
+            d["fallback"] = load_formulation(d["fallback"]).settings_key
         return d
 
     def ipopt_for(self, mesh: bool) -> dict:
@@ -211,8 +220,10 @@ def load_formulation(name_or_path: "str | Path | Formulation") -> Formulation:
     warm = top.table("warm_start", {})
     warm.allow("fixed_pose_combinations")
     solver = top.table("solver", {})
-    solver.allow("method")
+    solver.allow("method", "fallback")
     d = Formulation("", None, "")
+    method = solver.str("method", d.solver, choices=METHODS)
+    sqp = top.table("sqp", {})
     w = _weights(top.table("weights", {}))
     s = _smoothing(top.table("smoothing", {}))
     form = Formulation(
@@ -228,9 +239,10 @@ def load_formulation(name_or_path: "str | Path | Formulation") -> Formulation:
         ipopt_retry=_ipopt(top.table("ipopt_retry", dict(RETRY_DEFAULT))),
         ipopt_mesh=_ipopt(top.table("ipopt_mesh", {})), ipopt_retry_mesh=_ipopt(top.table("ipopt_retry_mesh", {})),
         fixed_pose_combinations=_whole(warm, "fixed_pose_combinations", 1, MAX_FIXED_POSE_COMBINATIONS),
-        solver=solver.str("method", d.solver, choices=METHODS), sqp=sqp_options(top.table("sqp", {})))
-    if form.sqp and form.solver != "sqp":
-        top.fail("sqp", "options of an SQP that solver.method = \"ipopt\" never runs: set solver.method = \"sqp\"")
+        solver=method, sqp=_dense_sqp_options(sqp) if method == "dense_sqp" else sqp_options(sqp),
+        fallback=_fallback(solver, path))
+    if form.sqp and form.solver == "ipopt":
+        top.fail("sqp", "options of an SQP that solver.method = \"ipopt\" never runs: set solver.method = \"sqp\" or \"dense_sqp\"")
     if form.quality == "off" and form.free_contacts:
         top.fail("contacts.choose", f"{form.contacts!r} chooses contacts by their forces, which "
                                     "sets.quality = \"off\" leaves out: choose \"warm_start\"")
@@ -238,6 +250,34 @@ def load_formulation(name_or_path: "str | Path | Formulation") -> Formulation:
         top.fail("weights", "the objective is empty (every term off or weighted 0): give a weight, "
                             "e.g. weights.proximity")
     return form
+
+
+def _dense_sqp_options(t: Table) -> dict:
+    """The ``[sqp]`` table of ``method = "dense_sqp"``, key by key (:mod:`cxopt.nlp.dense_sqp`)."""
+    for k, v in t.data.items():
+        problem = dense_sqp.option_problem(k, v)
+        if problem:
+            t.fail(k, problem)
+    return dict(t.data)
+
+
+def _fallback(solver: Table, path: Path) -> str:
+    """``solver.fallback``: a formulation that loads and has no fallback of its own, by the name
+    or path given (a relative path from the file's folder); "" when unset."""
+    name = solver.str("fallback", "")
+    if not name:
+        return ""
+    local = (path.parent / name)
+    target = str(local.resolve()) if local.suffix == ".toml" and local.is_file() else name
+    try:
+        fb = load_formulation(target)
+    except FormulationError as exc:
+        solver.fail("fallback", f"{name!r} does not load: {exc}")
+    if fb.fallback:
+        solver.fail("fallback", f"{name!r} has a fallback of its own ({fb.fallback!r}): one level only")
+    if fb.path is not None and fb.path == path.resolve():
+        solver.fail("fallback", "names this formulation itself")
+    return target
 
 
 def _objective_terms(form: Formulation) -> list[str]:

@@ -20,6 +20,7 @@ from .contacts import contact_set
 from .ipopt_check import invalid_option_problem, option_set_runs, raise_for_options
 from .result import CONSTANT_INFEASIBLE, NO_CONTACTS, PHASE1_OPTIONS, ContactResult, NLPResult
 from .setting import Setting, contact_setting, full_start, with_offsets
+from .dense_sqp import NAME as DENSE_SQP_NAME, DenseSQP
 from .sqp import METHODS, NAME as SQP_NAME, make_sqp, option_problem as sqp_option_problem
 from .start import check_offsets, start_vector
 from .surrogate import certified_q1, sigma_value
@@ -228,7 +229,7 @@ class NLP:
     def _fallback(self, res: NLPResult, options, x, z0, ref, st: Setting, t0, phases) -> NLPResult:
         """A failed SQP solve solved again from the same start by Ipopt with the formulation's
         options; any other result as it is (its phase renamed ``"<phase> (sqp)"``)."""
-        if res.success or res.status in (CONSTANT_INFEASIBLE, NO_CONTACTS) or phases[-1]["solver"] != "sqp":
+        if res.success or res.status in (CONSTANT_INFEASIBLE, NO_CONTACTS) or phases[-1]["solver"] == "ipopt":
             return res
         phases[-1]["phase"] += " (sqp)"
         return self._run(self._ipopt(options), x, z0, ref, st, t0, phases)
@@ -310,8 +311,9 @@ class NLP:
         return self._run(self._ipopt(None), x, None, x, fixed, t0, [])
 
     def _solver(self, options):
-        """The first solver of a start: the formulation's SQP (:mod:`cxopt.nlp.sqp`) when it has
-        ``solver = "sqp"`` and no Ipopt ``options`` are given for the call, else Ipopt."""
+        """The first solver of a start: the formulation's SQP (:mod:`cxopt.nlp.sqp`, or
+        :mod:`cxopt.nlp.dense_sqp` for ``"dense_sqp"``) when it has one and no Ipopt ``options``
+        are given for the call, else Ipopt."""
         form = self.formulation
         if form.solver not in METHODS:
             raise FormulationError(form.path or form.name, "solver.method",
@@ -321,7 +323,12 @@ class NLP:
         if not self._fallback_checked:          # per formulation: another may share the programme
             self._check_fallback_options()
             self._fallback_checked = True
-        key = "sqp " + repr(sorted(form.sqp.items()))
+        key = f"{form.solver} " + repr(sorted(form.sqp.items()))
+        if key not in self.compiled.variants and form.solver == "dense_sqp":
+            try:
+                self.compiled.variants[key] = DenseSQP(self.compiled, form.sqp)
+            except ValueError as exc:           # a bad option given in code
+                raise FormulationError(form.path or form.name, "sqp", str(exc)) from None
         if key not in self.compiled.variants:
             try:
                 self.compiled.variants[key] = make_sqp(self.compiled, form.sqp)
@@ -387,7 +394,7 @@ class NLP:
         p[self.problem.params["x_ref"].start:self.problem.params["x_ref"].stop] = ref
         sol = solver(x0=z, p=p, lbx=st.lbx, ubx=st.ubx, lbg=st.lbg, ubg=st.ubg)
         stats = solver.stats()
-        name = "sqp" if solver.name() == SQP_NAME else "ipopt"
+        name = {SQP_NAME: "sqp", DENSE_SQP_NAME: "dense_sqp"}.get(solver.name(), "ipopt")
         # an option Ipopt refused: every start would fail the same way
         if name == "ipopt" and str(stats.get("return_status", "")) == "Invalid_Option":
             retry = bool(phases) and phases[-1]["phase"] == "fixed (first try)"

@@ -6,8 +6,9 @@
 Starts: :func:`cxopt.nlp.surrogate_study.sample_starts` (per-finger samples within ``--band``
 of contact, one contact per finger), or ``--starter pipeline``: :mod:`cxopt.pipeline`'s warm
 starts. Variants: ``exact`` (Ipopt with the exact Hessian, JIT as configured),
-``nojit`` (interpreted functions), ``lbfgs`` (limited-memory Hessian), ``ipopt`` (the
-formulation solved by Ipopt alone, when it names an SQP: ``solver.method = "sqp"``; the
+``nojit`` (interpreted functions), ``lbfgs`` (limited-memory Hessian; under
+``solver.method = "dense_sqp"``, which has none, by Ipopt alone), ``ipopt`` (the formulation
+solved by Ipopt alone, when it names an SQP: ``solver.method = "sqp"`` or ``"dense_sqp"``; the
 formulation's own solver is ``exact``). The first solve (the solvers' one-off set-up) is not
 timed. Prints a markdown table.
 
@@ -48,7 +49,8 @@ def measure(instance_name: str, starts: int, variant: str, seed: int = 0, formul
         jit = False
     elif variant == "lbfgs":
         form = dataclasses.replace(form, ipopt={**form.ipopt, "hessian_approximation": "limited-memory"},
-                                   sqp={**form.sqp, "hessian_approximation": "limited-memory"} if form.solver == "sqp" else {})
+                                   sqp={**form.sqp, "hessian_approximation": "limited-memory"} if form.solver == "sqp" else {},
+                                   solver="ipopt" if form.solver == "dense_sqp" else form.solver)
     elif variant == "ipopt":
         form = dataclasses.replace(form, solver="ipopt", sqp={})
     t0 = time.perf_counter()

@@ -102,9 +102,13 @@ class Attempt:
 
     @property
     def solver_status(self) -> str:
-        """``status``, marked `` (SQP)`` when the SQP gave it (else Ipopt did, or no solver ran)."""
+        """``status``, marked `` (SQP)`` or `` (dense SQP)`` when an SQP gave it (else Ipopt did,
+        or no solver ran), and ``, fallback <formulation>`` when the fallback formulation solved
+        the start again (:meth:`Pipeline.attempt`)."""
         solvers = self.grasp.solver.get("solvers") or [""]
-        return f"{self.status} (SQP)" if solvers[-1] == "sqp" else self.status
+        mark = {"sqp": " (SQP)", "dense_sqp": " (dense SQP)"}.get(solvers[-1], "")
+        fell = ", fallback " + self.grasp.solver["formulation"] if "fallback_from" in self.grasp.solver else ""
+        return self.status + mark + fell
 
     @property
     def passed(self) -> bool:
@@ -146,7 +150,7 @@ class Pipeline:
         if warm_start is not None and not isinstance(warm_start, WarmStartSettings):
             raise InputError(None, "warm_start", f"must be a WarmStartSettings or None, got {type(warm_start).__name__}")
         use_jit(jit)                                                     # a bad value fails here too
-        self.formulation_name = formulation
+        self.formulation_name, self.formulation = formulation, form
         if warm_start is None:     # the formulation's (its [warm_start]), else the defaults
             warm_start = WarmStartSettings.of(form)
         self.warm_start_settings, self.jit = warm_start, jit
@@ -168,6 +172,28 @@ class Pipeline:
         nlp = build_nlp(self.instance, self.formulation_name, jit=self.jit)
         self.timings["build"] = time.perf_counter() - t0
         return nlp
+
+    @cached_property
+    def fallback(self) -> "Pipeline | None":
+        """The formulation's ``solver.fallback`` on the same starts, CX-space and verifier (None
+        without one); its programme is built when a start first needs it."""
+        form = self.formulation
+        if not form.fallback:
+            return None
+        fb = Pipeline(self.instance, form.fallback, self.n_starts, self.seed, warm_start=self.warm_start_settings,
+                      jit=self.jit)
+        fb.__dict__.update(starts=self.starts, verifier=self.verifier, space=self.space)   # shared, built once
+        return fb
+
+    @cached_property
+    def quality_floor(self) -> float | None:
+        """The exact quality a grasp needs under a formulation with a fallback and no quality set
+        in its programme: max(Q_min, ``quality_floor``) (None otherwise: the verifier's Q > 0,
+        ≥ Q_min)."""
+        form = self.formulation
+        if not form.fallback or form.quality != "off":
+            return None
+        return max(self.instance.thresholds.q_min, form.quality_floor)
 
     @cached_property
     def verifier(self) -> Verifier:
@@ -279,9 +305,27 @@ class Pipeline:
             b.verify_time += a.verify_time
             b.grasp.solver.update(iterations=b.iterations, time=b.time)
             a = b
+        if not a.verified and self.fallback is not None:
+            a = self._fall_back(i, a)
         if loads:
             self.add_loads(a)
         return a
+
+    def _fall_back(self, i: int, a: Attempt) -> Attempt:
+        """Start ``i`` solved again by the fallback formulation (its own retries and refinements
+        included) after attempt ``a`` failed; the attempt reports that solve, its time and
+        iterations counting both, and the grasp record the first (``solver["fallback_from"]``)."""
+        fb = self.fallback
+        b = fb.attempt(i, loads=False)
+        if "build" in fb.timings:       # built on first need: one-off, listed with this build
+            self.timings["build"] = self.timings.get("build", 0.0) + fb.timings.pop("build")
+        b.grasp.solver["fallback_from"] = {"formulation": a.grasp.solver["formulation"], "status": a.status,
+                                           "solvers": a.grasp.solver.get("solvers", []),
+                                           "iterations": a.iterations, "time": a.time, "reasons": a.reasons}
+        b.iterations, b.time = a.iterations + b.iterations, a.time + b.time
+        b.verify_time += a.verify_time
+        b.grasp.solver.update(iterations=b.iterations, time=b.time)
+        return b
 
     @cached_property
     def _palm_links(self) -> set[str]:
@@ -319,6 +363,8 @@ class Pipeline:
             solvers += [ph["solver"] for ph in again.phases if ph["solver"]]
             res, rounds = again, rounds + 1
             cfg, ver, reasons, exact = self._check(res)
+        if not reasons and self.quality_floor is not None and ver.quality < self.quality_floor:
+            reasons.append(f"quality {ver.quality:.4f} under max(Q_min, quality_floor) = {self.quality_floor:.4f}")
         one = len(inst.payloads) == 1
         refined = {(lk if one else f"{lk}|{pl}"): round(v * 1e3, 4) for (lk, pl), v in offsets.items()}
         solver = {"method": "nlp", "formulation": self.nlp.formulation.name, "status": res.status,
