@@ -83,6 +83,9 @@ def test_a_grasp_under_the_floor_is_solved_again_by_the_fallback(tmp_path):
     assert first["formulation"] == "adequate_geometry" and first["solvers"] == ["dense_sqp"]
     assert any("under max(Q_min, quality_floor) = 0.9000" in r for r in first["reasons"])
     assert a.grasp.solver["formulation"] == "adequate" and a.grasp.solver["solvers"][0] == "ipopt"
+    # the floor holds for the fallback's grasp too
+    assert not a.verified and any("under max(Q_min, quality_floor) = 0.9000" in r for r in a.reasons)
+    assert a.grasp.verification["passed"] is False
     assert a.time > first["time"] and a.iterations > first["iterations"]
     assert a.solver_status.endswith(", fallback adequate")
     assert "build" in p.timings and not p.fallback.timings.get("build")
@@ -102,6 +105,7 @@ def test_no_floor_without_a_fallback(tmp_path):
 @pytest.mark.parametrize("key, value, words", [
     ("max_iter", 0, "whole number ≥ 1"), ("max_iter", 2.5, "whole number ≥ 1"), ("max_iter", True, "whole number"),
     ("tol_pr", 0.0, "number > 0"), ("tol_du", "1e-3", "number > 0"), ("qpsol", "proxqp", "not an option"),
+    ("tol_pr", float("inf"), "finite number > 0"),
 ])
 def test_dense_sqp_options_are_checked(tmp_path, key, value, words):
     assert words in option_problem(key, value)
@@ -116,15 +120,36 @@ def test_dense_sqp_options_are_checked(tmp_path, key, value, words):
 
 
 @pytest.mark.parametrize("fallback, words", [
-    ("no_such_formulation", "does not load"), ("adequate_geometry", "fallback of its own"),
+    ("no_such_formulation", "is no shipped formulation"), ("adequate_geometry", "fallback of its own"),
+    ("fb.toml", "names this formulation itself"), ("loop.toml", "fallback of its own ('fb.toml')"),
+    ("sub/plain.toml", "no such file (a path is read from the file's folder"), ("broken.toml", "does not load"),
 ])
-def test_a_bad_fallback_is_the_files_error(tmp_path, fallback, words):
+def test_a_bad_fallback_is_the_files_error(tmp_path, monkeypatch, fallback, words):
+    """Missing, chained, itself, a two-file loop, a relative path not beside the file (though
+    one is beside the working directory), a file that does not load: one error naming the key."""
     text = load_formulation("adequate_geometry").path.read_text().replace('fallback = "adequate"', f'fallback = "{fallback}"')
-    f = tmp_path / "fb.toml"
+    folder = tmp_path / "forms"
+    folder.mkdir()
+    f = folder / "fb.toml"
     f.write_text(text)
+    (folder / "loop.toml").write_text('[solver]\nfallback = "fb.toml"\n')
+    (folder / "broken.toml").write_text("[sets]\nquality = 3\n")
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "plain.toml").write_text("")
+    monkeypatch.chdir(tmp_path)
     with pytest.raises(FormulationError, match="solver.fallback") as e:
         load_formulation(f)
     assert words in str(e.value)
+
+
+def test_a_fallback_path_is_read_from_the_files_folder_and_kept_absolute(tmp_path, monkeypatch):
+    (tmp_path / "plain.toml").write_text('[sets]\nquality = "constraint"\n')
+    f = tmp_path / "geo.toml"
+    f.write_text(load_formulation("adequate_geometry").path.read_text().replace('fallback = "adequate"', 'fallback = "plain.toml"'))
+    monkeypatch.chdir("/")
+    form = load_formulation(f)
+    assert form.fallback == str((tmp_path / "plain.toml").resolve())
+    assert form.settings_key == load_formulation(f).settings_key
 
 
 def test_the_fallback_is_part_of_the_settings_not_of_the_programme(tmp_path):
@@ -151,3 +176,30 @@ def test_cli_refuses_a_bad_solver_table_in_one_line(tmp_path, capsys, text, wher
     assert main(["solve", "--starts", "1", "--formulation", str(form)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and f"{form}: {where}:" in err[0], err
+
+
+def test_dense_sqp_on_a_problem_solved_by_hand():
+    """min (x₀−2)² + (x₁−1)² s.t. x₀ + x₁ ≤ 2, x₁ ≥ 0.8, a row without bounds, an unused x₂:
+    x = (1.2, 0.8), CasADi's signs λ_g = +1.6 (upper bound), λ_x₁ = −1.2 (lower), x₂ held."""
+    import types
+
+    import casadi as ca
+
+    from cxopt.nlp.dense_sqp import DenseSQP
+
+    x, p = ca.SX.sym("x", 3), ca.SX.sym("p", 0)
+    f = (x[0] - 2) ** 2 + (x[1] - 1) ** 2
+    g = ca.vertcat(x[0] + x[1], x[0] ** 2)
+    lf, lg = ca.SX.sym("lf"), ca.SX.sym("lg", 2)
+    oracles = {"grad_f": ca.Function("gf", [x, p], [f, ca.gradient(f, x)]),
+               "jac_g": ca.Function("jg", [x, p], [g, ca.jacobian(g, x)]),
+               "hess_lag": ca.Function("hl", [x, p, lf, lg], [ca.triu(ca.hessian(lf * f + ca.dot(lg, g), x)[0])])}
+    compiled = types.SimpleNamespace(derivative_oracles=lambda: oracles, nlp={"x": x, "p": p, "f": f, "g": g},
+                                     problem=types.SimpleNamespace(f=f, layout=types.SimpleNamespace(z=lambda: x)))
+    sqp = DenseSQP(compiled, {"tol_pr": 1e-6, "tol_du": 1e-6})
+    assert sqp.used.tolist() == [True, True, False]
+    inf = np.inf
+    r = sqp(x0=[0.0, 1.0, 5.0], p=[], lbx=[-inf, 0.8, -inf], ubx=[inf, inf, inf], lbg=[-inf, -inf], ubg=[2.0, inf])
+    assert sqp.stats()["success"] and sqp.stats()["return_status"] == "Solve_Succeeded"
+    assert np.allclose(r["x"], [1.2, 0.8, 5.0], atol=1e-7)
+    assert np.allclose(r["lam_g"], [1.6, 0.0], atol=1e-6) and np.allclose(r["lam_x"][:2], [0.0, -1.2], atol=1e-6)

@@ -79,7 +79,10 @@ def prepare(tasks: list[Task], build: bool) -> dict[tuple, list]:
         starts = work.known_starts(task)
         if starts is None and build and FORK:
             helper = Forked(work.warm_starts, task)
-            work.new_pipeline(task).nlp          # noqa: B018 - the compiled NLP, cached in this process
+            pipe = work.new_pipeline(task)
+            pipe.nlp                             # noqa: B018 - the compiled NLP, cached in this process
+            if pipe.fallback is not None:
+                pipe.fallback.nlp                # noqa: B018 - and the fallback formulation's
             starts = helper.result()
         elif starts is None:
             starts = work.warm_starts(task)

@@ -126,6 +126,8 @@ def pipeline_for(task: Task) -> tuple[object, float | None]:
     pipe = new_pipeline(task)
     if pipe.starts:
         pipe.nlp                                   # noqa: B018 - build (or load) the compiled NLP now
+        if pipe.fallback is not None:              # and the fallback formulation's: a task's time is its solves
+            pipe.fallback.nlp                      # noqa: B018
     _PIPELINES[key] = pipe
     while len(_PIPELINES) > PIPELINE_CACHE_SIZE:
         _PIPELINES.popitem(last=False)

@@ -65,7 +65,9 @@ def run(args) -> int:
             "timings": report.timings, "verified_fraction": report.verified_fraction, "note": report.note,
             "grasps": [g.to_dict() for g in report.grasps],
             "attempts": [{**{k: v for k, v in vars(a).items() if k not in ("grasp", "configuration")},
-                          "solvers": a.grasp.solver.get("solvers", [])} for a in report.attempts]}, indent=1))
+                          "solvers": a.grasp.solver.get("solvers", []), "solver_status": a.solver_status,
+                          **{k: a.grasp.solver[k] for k in ("first_try", "fallback_from") if k in a.grasp.solver}}
+                         for a in report.attempts]}, indent=1))
         return 0 if report.grasps else 1
     fewer = ""
     if len(report.attempts) < args.starts:

@@ -1,5 +1,5 @@
 """A small SQP of cxopt's own: dense QPs over the variables the programme uses, an eigenvalue-clipped
-exact Hessian, an ℓ1-merit line search.
+Hessian, an ℓ1-merit line search.
 
 ``[solver] method = "dense_sqp"`` (maths and measurements: ``formulations/adequate_geometry.md``).
 Each iteration at the iterate z, with the multipliers λ of the last QP:
@@ -8,14 +8,14 @@ Each iteration at the iterate z, with the multipliers λ of the last QP:
 
 over the *used* free variables only (a variable with no Jacobian, Hessian or objective-gradient
 entry, e.g. the forces of a programme without the quality set, is held where it starts).
-B is the Lagrangian's exact Hessian (the compiled Ipopt oracle, made symmetric) with its
-eigenvalues clipped at ``EIGEN_FLOOR`` × max(1, |λ|max): a convex QP that keeps the curvature
+B is the Lagrangian's Hessian as Ipopt gets it (the compiled oracle, made symmetric; the
+clearance rows linearised, ``clearance_curvature = false``) with its eigenvalues clipped at ``EIGEN_FLOOR`` × max(1, |λ|max): a convex QP that keeps the curvature
 CasADi's Gershgorin ``regularize`` shift flattens (on the Allegro's geometry rows that shift made
 the steps shrink by a constant factor, 24 iterations on one start where the clipped Hessian takes 8). The QP
 is proxsuite's dense ProxQP. The step is cut back (halved, at most ``MAX_BACKTRACKS`` times) until
 the ℓ1 merit f + ν Σ violation decreases by an Armijo fraction of its model decrease, ν at least
-1.1 × the largest QP multiplier. It stops when the rows' violation ≤ ``tol_pr`` and the
-Lagrangian's gradient ≤ ``tol_du`` (∞-norms, unscaled), after ``max_iter`` iterations, when the
+1.1 × the largest QP multiplier. It stops when the rows' violation (summed over the rows) ≤
+``tol_pr`` and the Lagrangian's gradient ≤ ``tol_du`` (largest entry; both unscaled), after ``max_iter`` iterations, when the
 QP fails or when the line search does; a start it does not solve is solved again by Ipopt
 (:meth:`cxopt.nlp.solve.NLP.solve`).
 
@@ -26,6 +26,7 @@ of a geometry programme, not for one with a force per contact and test wrench (h
 
 from __future__ import annotations
 
+import math
 import time
 
 import casadi as ca
@@ -49,8 +50,8 @@ def option_problem(key: str, value) -> str | None:
     if key == "max_iter":
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
             return f"must be a whole number ≥ 1, got {value!r}"
-    elif isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
-        return f"must be a number > 0, got {value!r}"
+    elif isinstance(value, bool) or not isinstance(value, (int, float)) or not (value > 0 and math.isfinite(value)):
+        return f"must be a finite number > 0, got {value!r}"
     return None
 
 
@@ -59,7 +60,6 @@ class _Call:
     from fixed arrays (each output's nonzeros, in its sparsity's order)."""
 
     def __init__(self, fn: ca.Function):
-        self.fn = fn
         self._buf, self._eval = fn.buffer()
         self.args = [np.zeros(fn.nnz_in(i)) for i in range(fn.n_in())]
         self.outs = [np.zeros(fn.nnz_out(i)) for i in range(fn.n_out())]
@@ -76,33 +76,27 @@ class _Call:
 
 
 class DenseSQP:
-    """Called like CasADi's nlpsol (``x0, p, lbx, ubx, lbg, ubg`` → ``x, f, g, lam_g, lam_x``),
-    with :meth:`stats` (``return_status``, ``success``, ``iter_count``, ``t_wall_qp`` [s]) and
-    :meth:`name`. ``compiled``: a :class:`~cxopt.nlp.compile.CompiledNLP`."""
+    """Called like CasADi's nlpsol (keywords ``x0, p, lbx, ubx, lbg, ubg`` → dict ``x, f, g,
+    lam_g, lam_x``, numpy, shapes (n,), (), (m,), (m,), (n,)), with :meth:`stats`
+    (``return_status``, ``success``, ``iter_count``, ``t_wall_qp`` [s]) and :meth:`name`.
+    ``compiled``: a :class:`~cxopt.nlp.compile.CompiledNLP` (its oracles and programme);
+    ``options``: :data:`DEFAULTS`' keys, checked by :func:`option_problem` beforehand."""
 
     def __init__(self, compiled, options: dict | None = None):
         opts = {**DEFAULTS, **(options or {})}
-        for k, v in opts.items():
-            problem = option_problem(k, v)
-            if problem:
-                raise ValueError(f"{k} {problem}")
         self.max_iter, self.tol_pr, self.tol_du = int(opts["max_iter"]), float(opts["tol_pr"]), float(opts["tol_du"])
         o = compiled.derivative_oracles()
         nlp = compiled.nlp
         self.n, self.m = nlp["x"].numel(), nlp["g"].numel()
-        self._grad = _Call(o["grad_f"])
-        self._jac = _Call(o["jac_g"])
-        self._hess = _Call(o["hess_lag"])
+        self._grad, self._jac, self._hess = _Call(o["grad_f"]), _Call(o["jac_g"]), _Call(o["hess_lag"])
         self._fg = _Call(ca.Function("nlp_fg", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]]))
         js, hs, gs = o["jac_g"].sparsity_out(1), o["hess_lag"].sparsity_out(0), o["grad_f"].sparsity_out(1)
         self._jr, self._jc = (np.asarray(v, int) for v in js.get_triplet())
         self._hr, self._hc = (np.asarray(v, int) for v in hs.get_triplet())
-        gi = np.asarray(gs.get_triplet()[0 if gs.size2() == 1 else 1], int)
-        self._gi = gi
-        used = np.zeros(self.n, bool)
-        used[self._jc] = used[self._hr] = used[self._hc] = True
-        used[_gradient_columns(compiled)] = True
-        self.used = used
+        self._gi = np.asarray(gs.get_triplet()[0 if gs.size2() == 1 else 1], int)
+        self.used = np.zeros(self.n, bool)        # shape=(n,): variables in a row, the Hessian or f
+        self.used[self._jc] = self.used[self._hr] = self.used[self._hc] = True
+        self.used[_gradient_columns(compiled)] = True
         self._stats: dict = {}
 
     def name(self) -> str:
@@ -112,6 +106,7 @@ class DenseSQP:
         return dict(self._stats)
 
     def _point(self, z, p):
+        """(f, ∇f shape=(n,), g shape=(m,), J shape=(m, n) dense) at ``z``."""
         f, gnz = self._grad(z, p)
         grad = np.zeros(self.n)
         grad[self._gi] = gnz
@@ -120,28 +115,34 @@ class DenseSQP:
         J[self._jr, self._jc] = jnz
         return float(f[0]), grad, g.copy(), J
 
+    def _hessian(self, z, p, lam_g, F) -> np.ndarray:
+        """The Lagrangian's Hessian on the free used variables ``F``, convexified, shape=(|F|, |F|)."""
+        (hnz,) = self._hess(z, p, 1.0, lam_g)
+        H = np.zeros((self.n, self.n))
+        H[self._hr, self._hc] = hnz
+        H[self._hc, self._hr] = hnz
+        return convexified(H[np.ix_(F, F)])
+
     def __call__(self, *, x0, p, lbx, ubx, lbg, ubg) -> dict:
         lbx, ubx, lbg, ubg = (np.asarray(v, float).reshape(-1) for v in (lbx, ubx, lbg, ubg))
         p = np.asarray(p, float).reshape(-1)
         z = np.clip(np.asarray(x0, float).reshape(-1).copy(), lbx, ubx)
         F = np.flatnonzero((lbx < ubx) & self.used)
-        rows = np.flatnonzero(np.isfinite(lbg) | np.isfinite(ubg))
+        rows = np.flatnonzero(np.isfinite(lbg) | np.isfinite(ubg))        # rows with a bound
         eq, ineq = rows[lbg[rows] == ubg[rows]], rows[lbg[rows] < ubg[rows]]
         lam_g, lam_x, nu = np.zeros(self.m), np.zeros(self.n), 1.0
 
-        def violation(g):
+        def violation(g) -> float:
             return float(np.sum(np.maximum(g[rows] - ubg[rows], 0.0)) + np.sum(np.maximum(lbg[rows] - g[rows], 0.0)))
 
         f, grad, g, J = self._point(z, p)
-        if not len(F):          # nothing to move: the start is the answer if it meets the rows
-            ok = violation(g) <= self.tol_pr
-            self._stats = {"return_status": "Solve_Succeeded" if ok else "Infeasible_Problem_Detected",
-                           "success": ok, "iter_count": 0, "t_wall_qp": 0.0}
-            return {"x": z, "f": f, "g": g, "lam_g": lam_g, "lam_x": lam_x}
-        qp = proxqp.dense.QP(len(F), len(eq), len(ineq), True)
-        qp.settings.eps_abs, qp.settings.max_iter, qp.settings.verbose = QP_EPS, QP_MAX_ITER, False
         it, status, t_qp = 0, "Maximum_Iterations_Exceeded", 0.0
-        while True:
+        if not len(F):          # nothing to move: the start is the answer if it meets the rows
+            status = "Solve_Succeeded" if violation(g) <= self.tol_pr else "Infeasible_Problem_Detected"
+        qp = proxqp.dense.QP(len(F), len(eq), len(ineq), True) if len(F) else None
+        if qp is not None:
+            qp.settings.eps_abs, qp.settings.max_iter, qp.settings.verbose = QP_EPS, QP_MAX_ITER, False
+        while qp is not None:
             V = violation(g)
             stationarity = grad[F] + J[:, F].T @ lam_g + lam_x[F]
             if it > 0 and V <= self.tol_pr and np.max(np.abs(stationarity)) <= self.tol_du:
@@ -149,40 +150,23 @@ class DenseSQP:
                 break
             if it >= self.max_iter:
                 break
-            (hnz,) = self._hess(z, p, 1.0, lam_g)
-            H = np.zeros((self.n, self.n))
-            H[self._hr, self._hc] = hnz
-            H[self._hc, self._hr] = hnz
-            B = convexified(H[np.ix_(F, F)])
-            JF = J[:, F]
-            t = time.perf_counter()
-            qp.init(B, grad[F], JF[eq], (lbg - g)[eq], JF[ineq], (lbg - g)[ineq], (ubg - g)[ineq],
-                    (lbx - z)[F], (ubx - z)[F])
+            JF, t = J[:, F], time.perf_counter()
+            qp.init(self._hessian(z, p, lam_g, F), grad[F], JF[eq], (lbg - g)[eq], JF[ineq], (lbg - g)[ineq],
+                    (ubg - g)[ineq], (lbx - z)[F], (ubx - z)[F])
             qp.solve()
             t_qp += time.perf_counter() - t
             r = qp.results
             if r.info.status != proxqp.QPSolverOutput.PROXQP_SOLVED:
                 status = f"QP_Failed ({r.info.status.name})"
                 break
-            d = np.asarray(r.x)
-            lg = np.zeros(self.m)
-            lg[eq], lg[ineq] = r.y, r.z[:len(ineq)]
-            lx = np.zeros(self.n)
-            lx[F] = r.z[len(ineq):]
+            lg, lx = np.zeros(self.m), np.zeros(self.n)
+            lg[eq], lg[ineq], lx[F] = r.y, r.z[:len(ineq)], r.z[len(ineq):]    # ProxQP: box multipliers last
             nu = max(nu, MERIT_FACTOR * float(np.max(np.abs(lg), initial=0.0)))
-            merit, slope = f + nu * V, float(grad[F] @ d) - nu * V
-            alpha = 1.0
-            for _ in range(MAX_BACKTRACKS + 1):
-                trial = z.copy()
-                trial[F] += alpha * d
-                ft, gt = self._fg(trial, p)
-                if float(ft[0]) + nu * violation(gt) <= merit + ARMIJO * alpha * slope:
-                    break
-                alpha *= 0.5
-            else:
+            step = self._line_search(z, p, F, np.asarray(r.x), f + nu * V, float(grad[F] @ r.x) - nu * V, nu, violation)
+            if step is None:
                 status = "Search_Direction_Becomes_Too_Small"
                 break
-            z = trial
+            z, alpha = step
             lam_g += alpha * (lg - lam_g)
             lam_x += alpha * (lx - lam_x)
             f, grad, g, J = self._point(z, p)
@@ -190,6 +174,19 @@ class DenseSQP:
         self._stats = {"return_status": status, "success": status == "Solve_Succeeded", "iter_count": it,
                        "t_wall_qp": t_qp}
         return {"x": z, "f": f, "g": g, "lam_g": lam_g, "lam_x": lam_x}
+
+    def _line_search(self, z, p, F, d, merit, slope, nu, violation):
+        """(z + α d, α) for the first α in 1, ½, ¼ … (``MAX_BACKTRACKS`` halvings) whose ℓ1 merit
+        f + ν·violation is at most ``merit`` + ``ARMIJO`` α ``slope``; None if none is."""
+        alpha = 1.0
+        for _ in range(MAX_BACKTRACKS + 1):
+            trial = z.copy()
+            trial[F] += alpha * d
+            ft, gt = self._fg(trial, p)
+            if float(ft[0]) + nu * violation(gt) <= merit + ARMIJO * alpha * slope:
+                return trial, alpha
+            alpha *= 0.5
+        return None
 
 
 def convexified(H: np.ndarray) -> np.ndarray:

@@ -21,13 +21,15 @@ from ..paths import formulations_dir
 from ..textfile import usable_path
 from ..tomlread import Table, load_toml
 from . import dense_sqp
-from .sqp import METHODS, sqp_options
+from .sqp import sqp_options
 
 CONTACT_CHOICES = ("warm_start", "complementarity", "both")
 SET_MODES = ("hard", "penalty", "off")
 SINGULARITY_MODES = ("hard", "barrier", "off")
 QUALITY_MODES = ("objective", "constraint", "off")
 HESSIANS = ("exact", "limited-memory")
+# the first solver of each start: Ipopt, CasADi's sqpmethod (cxopt.nlp.sqp), cxopt's dense SQP
+METHODS = ("ipopt", "sqp", "dense_sqp")
 MAX_FIXED_POSE_COMBINATIONS = 1_000_000   # a draw costs ~0.15–0.3 ms (collision, quality): 10⁶ take minutes
 # the linear solvers of CasADi's Ipopt: mumps and spral built in; HSL's need its library (libhsl,
 # not on PyPI or Debian) at run time, else the first solve ends Invalid_Option, which cxopt reports
@@ -203,8 +205,9 @@ def resolve_formulation_path(name_or_path: str | Path) -> Path:
                                      "or give a .toml path)")
 
 
-def load_formulation(name_or_path: "str | Path | Formulation") -> Formulation:
-    """A formulation by shipped name or path (a :class:`Formulation` passes through)."""
+def load_formulation(name_or_path: "str | Path | Formulation", _nested: bool = False) -> Formulation:
+    """A formulation by shipped name or path (a :class:`Formulation` passes through).
+    ``_nested``: loaded as another's ``solver.fallback`` (its own fallback read, not loaded)."""
     if isinstance(name_or_path, Formulation):
         return name_or_path
     path = resolve_formulation_path(name_or_path)
@@ -240,7 +243,7 @@ def load_formulation(name_or_path: "str | Path | Formulation") -> Formulation:
         ipopt_mesh=_ipopt(top.table("ipopt_mesh", {})), ipopt_retry_mesh=_ipopt(top.table("ipopt_retry_mesh", {})),
         fixed_pose_combinations=_whole(warm, "fixed_pose_combinations", 1, MAX_FIXED_POSE_COMBINATIONS),
         solver=method, sqp=_dense_sqp_options(sqp) if method == "dense_sqp" else sqp_options(sqp),
-        fallback=_fallback(solver, path))
+        fallback=_fallback(solver, path, _nested))
     if form.sqp and form.solver == "ipopt":
         top.fail("sqp", "options of an SQP that solver.method = \"ipopt\" never runs: set solver.method = \"sqp\" or \"dense_sqp\"")
     if form.quality == "off" and form.free_contacts:
@@ -261,23 +264,33 @@ def _dense_sqp_options(t: Table) -> dict:
     return dict(t.data)
 
 
-def _fallback(solver: Table, path: Path) -> str:
-    """``solver.fallback``: a formulation that loads and has no fallback of its own, by the name
-    or path given (a relative path from the file's folder); "" when unset."""
+def _fallback(solver: Table, path: Path, nested: bool) -> str:
+    """``solver.fallback``: a shipped formulation's name, or a ``.toml`` path read from the file's
+    folder (kept absolute), of a formulation that loads and has no fallback of its own; "" when
+    unset. In a file loaded as another's fallback (``nested``) the value is only read: a fallback
+    there is refused by the file that named it."""
     name = solver.str("fallback", "")
-    if not name:
-        return ""
-    local = (path.parent / name)
-    target = str(local.resolve()) if local.suffix == ".toml" and local.is_file() else name
+    if not name or nested:
+        return name
+    if name.endswith(".toml") or "/" in name:
+        target = Path(name) if Path(name).is_absolute() else path.parent / name
+        if not target.is_file():
+            solver.fail("fallback", f"{name!r}: no such file (a path is read from the file's folder, {path.parent})")
+        target = target.resolve()
+    else:
+        target = resolve_formulation_path(name) if name in formulation_names() else None
+        if target is None:
+            solver.fail("fallback", f"{name!r} is no shipped formulation ({', '.join(formulation_names())}; "
+                                    "or give a .toml path)")
+    if target.resolve() == path.resolve():
+        solver.fail("fallback", "names this formulation itself")
     try:
-        fb = load_formulation(target)
+        fb = load_formulation(target, _nested=True)
     except FormulationError as exc:
         solver.fail("fallback", f"{name!r} does not load: {exc}")
     if fb.fallback:
         solver.fail("fallback", f"{name!r} has a fallback of its own ({fb.fallback!r}): one level only")
-    if fb.path is not None and fb.path == path.resolve():
-        solver.fail("fallback", "names this formulation itself")
-    return target
+    return name if not (name.endswith(".toml") or "/" in name) else str(target)
 
 
 def _objective_terms(form: Formulation) -> list[str]:

@@ -20,8 +20,9 @@ from .contacts import contact_set
 from .ipopt_check import invalid_option_problem, option_set_runs, raise_for_options
 from .result import CONSTANT_INFEASIBLE, NO_CONTACTS, PHASE1_OPTIONS, ContactResult, NLPResult
 from .setting import Setting, contact_setting, full_start, with_offsets
-from .dense_sqp import NAME as DENSE_SQP_NAME, DenseSQP
-from .sqp import METHODS, NAME as SQP_NAME, make_sqp, option_problem as sqp_option_problem
+from .dense_sqp import NAME as DENSE_SQP_NAME, DenseSQP, option_problem as dense_option_problem
+from .formulation import METHODS
+from .sqp import NAME as SQP_NAME, make_sqp, option_problem as sqp_option_problem
 from .start import check_offsets, start_vector
 from .surrogate import certified_q1, sigma_value
 
@@ -324,20 +325,14 @@ class NLP:
             self._check_fallback_options()
             self._fallback_checked = True
         key = f"{form.solver} " + repr(sorted(form.sqp.items()))
-        if key not in self.compiled.variants and form.solver == "dense_sqp":
-            try:
-                self.compiled.variants[key] = DenseSQP(self.compiled, form.sqp)
-            except ValueError as exc:           # a bad option given in code
-                raise FormulationError(form.path or form.name, "sqp", str(exc)) from None
-        if key not in self.compiled.variants:
-            try:
-                self.compiled.variants[key] = make_sqp(self.compiled, form.sqp)
-            except RuntimeError:
-                for k, v in form.sqp.items():       # a bad option given in code: which one
-                    problem = sqp_option_problem(k, v)
-                    if problem:
-                        raise FormulationError(form.path or form.name, f"sqp.{k}", problem) from None
-                raise
+        if key in self.compiled.variants:
+            return self.compiled.variants[key]
+        dense = form.solver == "dense_sqp"
+        for k, v in form.sqp.items():               # options set in code, not read from a file
+            problem = (dense_option_problem if dense else sqp_option_problem)(k, v)
+            if problem:
+                raise FormulationError(form.path or form.name, f"sqp.{k}", problem)
+        self.compiled.variants[key] = DenseSQP(self.compiled, form.sqp) if dense else make_sqp(self.compiled, form.sqp)
         return self.compiled.variants[key]
 
     def _check_fallback_options(self) -> None:

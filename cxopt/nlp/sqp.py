@@ -24,7 +24,6 @@ import math
 import casadi as ca
 
 NAME = "cxopt_sqp"            # the solver Function's name: what NLP._run tells the two solvers by
-METHODS = ("ipopt", "sqp", "dense_sqp")     # dense_sqp: cxopt.nlp.dense_sqp
 QP_SOLVERS = ("proxqp", "qrqp", "qpoases")
 # each QP silent and its failure a status, not an exception; ProxQP at most 200 iterations a QP
 # (its default is 10⁴)

@@ -146,6 +146,8 @@ class Pipeline:
         self.n_starts, self.seed = check_starts_seed(starts, seed)      # before any work
         form = load_formulation(formulation)
         check_linear_solvers(form)                                       # a bad file fails here too
+        if form.fallback:
+            check_linear_solvers(load_formulation(form.fallback))
         self.instance = as_instance(instance)
         if warm_start is not None and not isinstance(warm_start, WarmStartSettings):
             raise InputError(None, "warm_start", f"must be a WarmStartSettings or None, got {type(warm_start).__name__}")
@@ -188,8 +190,8 @@ class Pipeline:
     @cached_property
     def quality_floor(self) -> float | None:
         """The exact quality a grasp needs under a formulation with a fallback and no quality set
-        in its programme: max(Q_min, ``quality_floor``) (None otherwise: the verifier's Q > 0,
-        ≥ Q_min)."""
+        in its programme, the fallback's grasps too: max(Q_min, ``quality_floor``) (None
+        otherwise: the verifier's Q > 0, ≥ Q_min)."""
         form = self.formulation
         if not form.fallback or form.quality != "off":
             return None
@@ -297,14 +299,9 @@ class Pipeline:
         a = self._attempt(i, w.contacts)
         rest = self._without_palm(w.contacts)
         if not a.verified and rest is not None:
-            b = self._attempt(i, rest)
-            b.grasp.solver["first_try"] = {"active_contacts": a.grasp.solver["active_contacts"],
-                                           "status": a.status, "iterations": a.iterations,
-                                           "time": a.time, "reasons": a.reasons}
-            b.iterations, b.time = a.iterations + b.iterations, a.time + b.time
-            b.verify_time += a.verify_time
-            b.grasp.solver.update(iterations=b.iterations, time=b.time)
-            a = b
+            first = {"active_contacts": a.grasp.solver["active_contacts"], "status": a.status,
+                     "iterations": a.iterations, "time": a.time, "reasons": a.reasons}
+            a = _after(a, self._attempt(i, rest), "first_try", first)
         if not a.verified and self.fallback is not None:
             a = self._fall_back(i, a)
         if loads:
@@ -312,20 +309,23 @@ class Pipeline:
         return a
 
     def _fall_back(self, i: int, a: Attempt) -> Attempt:
-        """Start ``i`` solved again by the fallback formulation (its own retries and refinements
-        included) after attempt ``a`` failed; the attempt reports that solve, its time and
-        iterations counting both, and the grasp record the first (``solver["fallback_from"]``)."""
+        """Start ``i`` solved again by the fallback formulation (its own retries, refinements and
+        palm re-solve included) after attempt ``a`` failed; the attempt reports that solve, its
+        time and iterations counting both, and the grasp record the first
+        (``solver["fallback_from"]``). The fallback's grasp must meet :attr:`quality_floor` too."""
         fb = self.fallback
         b = fb.attempt(i, loads=False)
         if "build" in fb.timings:       # built on first need: one-off, listed with this build
             self.timings["build"] = self.timings.get("build", 0.0) + fb.timings.pop("build")
-        b.grasp.solver["fallback_from"] = {"formulation": a.grasp.solver["formulation"], "status": a.status,
-                                           "solvers": a.grasp.solver.get("solvers", []),
-                                           "iterations": a.iterations, "time": a.time, "reasons": a.reasons}
-        b.iterations, b.time = a.iterations + b.iterations, a.time + b.time
-        b.verify_time += a.verify_time
-        b.grasp.solver.update(iterations=b.iterations, time=b.time)
-        return b
+        if b.verified and self.quality_floor is not None and b.quality < self.quality_floor:
+            b.verified = False
+            b.reasons.append(_under_floor(b.quality, self.quality_floor))
+            b.grasp.verification.update(passed=False, reasons=b.reasons)
+        first = {"formulation": a.grasp.solver["formulation"], "status": a.status,
+                 "solvers": a.grasp.solver.get("solvers", []), "iterations": a.iterations, "time": a.time,
+                 "reasons": a.reasons, **({"first_try": a.grasp.solver["first_try"]}
+                                          if "first_try" in a.grasp.solver else {})}
+        return _after(a, b, "fallback_from", first)
 
     @cached_property
     def _palm_links(self) -> set[str]:
@@ -364,7 +364,7 @@ class Pipeline:
             res, rounds = again, rounds + 1
             cfg, ver, reasons, exact = self._check(res)
         if not reasons and self.quality_floor is not None and ver.quality < self.quality_floor:
-            reasons.append(f"quality {ver.quality:.4f} under max(Q_min, quality_floor) = {self.quality_floor:.4f}")
+            reasons.append(_under_floor(ver.quality, self.quality_floor))
         one = len(inst.payloads) == 1
         refined = {(lk if one else f"{lk}|{pl}"): round(v * 1e3, 4) for (lk, pl), v in offsets.items()}
         solver = {"method": "nlp", "formulation": self.nlp.formulation.name, "status": res.status,
@@ -394,6 +394,20 @@ class Pipeline:
                                     force_closure=self.instance.quality_measure == "q1")
         a.grasp.pregrasp = pregrasp_record(a.configuration, a.grasp.contacts, self.pregrasp_checker)
         a.verify_time += time.perf_counter() - t0
+
+
+def _under_floor(q: float, floor: float) -> str:
+    return f"quality {q:.4f} under max(Q_min, quality_floor) = {floor:.4f}"
+
+
+def _after(a: Attempt, b: Attempt, key: str, record: dict) -> Attempt:
+    """Attempt ``b``, a second solve of ``a``'s start, reporting both: ``record`` (what ``a`` was)
+    in ``b``'s grasp record under ``key``, the times and iterations summed."""
+    b.grasp.solver[key] = record
+    b.iterations, b.time = a.iterations + b.iterations, a.time + b.time
+    b.verify_time += a.verify_time
+    b.grasp.solver.update(iterations=b.iterations, time=b.time)
+    return b
 
 
 def run(instance: Instance | str | os.PathLike, formulation: str | os.PathLike | Formulation = "optimal",
