@@ -9,7 +9,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from cxopt.errors import FormulationError
+from cxopt.errors import FormulationError, InputError
 from cxopt.nlp.contacts import contact_set
 from cxopt.nlp.dense_sqp import option_problem
 from cxopt.nlp.formulation import load_formulation
@@ -89,6 +89,7 @@ def test_a_grasp_under_the_floor_is_solved_again_by_the_fallback(tmp_path):
     assert a.time > first["time"] and a.iterations > first["iterations"]
     assert a.solver_status.endswith(", fallback adequate")
     assert "build" in p.timings and not p.fallback.timings.get("build")
+    assert p.fallback.quality_floor == p.quality_floor == 0.9     # the fallback's own re-solves see the floor
 
 
 def test_no_floor_without_a_fallback(tmp_path):
@@ -198,6 +199,8 @@ def test_dense_sqp_on_a_problem_solved_by_hand():
                                      problem=types.SimpleNamespace(f=f, layout=types.SimpleNamespace(z=lambda: x)))
     sqp = DenseSQP(compiled, {"tol_pr": 1e-6, "tol_du": 1e-6})
     assert sqp.used.tolist() == [True, True, False]
+    with pytest.raises(InputError, match="sqp.tol_pr"):
+        DenseSQP(compiled, {"tol_pr": np.inf})
     inf = np.inf
     r = sqp(x0=[0.0, 1.0, 5.0], p=[], lbx=[-inf, 0.8, -inf], ubx=[inf, inf, inf], lbg=[-inf, -inf], ubg=[2.0, inf])
     assert sqp.stats()["success"] and sqp.stats()["return_status"] == "Solve_Succeeded"

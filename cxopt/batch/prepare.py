@@ -20,6 +20,7 @@ import signal
 from typing import Callable
 
 from ..errors import CxoptError
+from ..nlp.build import build_nlp
 from . import work
 from .executor import FORK, error_message
 from .tasks import Task
@@ -81,8 +82,8 @@ def prepare(tasks: list[Task], build: bool) -> dict[tuple, list]:
             helper = Forked(work.warm_starts, task)
             pipe = work.new_pipeline(task)
             pipe.nlp                             # noqa: B018 - the compiled NLP, cached in this process
-            if pipe.fallback is not None:
-                pipe.fallback.nlp                # noqa: B018 - and the fallback formulation's
+            if pipe.formulation.fallback:        # and the fallback's (not pipe.fallback: it reads the starts)
+                build_nlp(pipe.instance, pipe.formulation.fallback, jit=pipe.jit)
             starts = helper.result()
         elif starts is None:
             starts = work.warm_starts(task)

@@ -33,6 +33,8 @@ import casadi as ca
 import numpy as np
 from proxsuite import proxqp
 
+from ..errors import InputError
+
 NAME = "cxopt_dense_sqp"
 DEFAULTS = {"max_iter": 50, "tol_pr": 1e-4, "tol_du": 1e-3}
 EIGEN_FLOOR = 1e-6       # the smallest eigenvalue of B, relative to max(1, |λ|max)
@@ -80,10 +82,16 @@ class DenseSQP:
     lam_g, lam_x``, numpy, shapes (n,), (), (m,), (m,), (n,)), with :meth:`stats`
     (``return_status``, ``success``, ``iter_count``, ``t_wall_qp`` [s]) and :meth:`name`.
     ``compiled``: a :class:`~cxopt.nlp.compile.CompiledNLP` (its oracles and programme);
-    ``options``: :data:`DEFAULTS`' keys, checked by :func:`option_problem` beforehand."""
+    ``options``: :data:`DEFAULTS`' keys (:func:`option_problem`; a bad one is an
+    :class:`~cxopt.errors.InputError` naming it; :meth:`NLP._solver` names the formulation's
+    ``sqp.<key>`` first)."""
 
     def __init__(self, compiled, options: dict | None = None):
         opts = {**DEFAULTS, **(options or {})}
+        for k, v in opts.items():
+            problem = option_problem(k, v)
+            if problem:
+                raise InputError(None, f"sqp.{k}", problem)
         self.max_iter, self.tol_pr, self.tol_du = int(opts["max_iter"]), float(opts["tol_pr"]), float(opts["tol_du"])
         o = compiled.derivative_oracles()
         nlp = compiled.nlp

@@ -184,14 +184,15 @@ class Pipeline:
             return None
         fb = Pipeline(self.instance, form.fallback, self.n_starts, self.seed, warm_start=self.warm_start_settings,
                       jit=self.jit)
-        fb.__dict__.update(starts=self.starts, verifier=self.verifier, space=self.space)   # shared, built once
+        # shared, built once; the floor too, so the fallback's own palm re-solve sees it
+        fb.__dict__.update(starts=self.starts, verifier=self.verifier, space=self.space, quality_floor=self.quality_floor)
         return fb
 
     @cached_property
     def quality_floor(self) -> float | None:
         """The exact quality a grasp needs under a formulation with a fallback and no quality set
-        in its programme, the fallback's grasps too: max(Q_min, ``quality_floor``) (None
-        otherwise: the verifier's Q > 0, ≥ Q_min)."""
+        in its programme: max(Q_min, ``quality_floor``) (None otherwise: the verifier's Q > 0,
+        ≥ Q_min). The fallback's pipeline is given this one's (:attr:`fallback`)."""
         form = self.formulation
         if not form.fallback or form.quality != "off":
             return None
@@ -312,15 +313,12 @@ class Pipeline:
         """Start ``i`` solved again by the fallback formulation (its own retries, refinements and
         palm re-solve included) after attempt ``a`` failed; the attempt reports that solve, its
         time and iterations counting both, and the grasp record the first
-        (``solver["fallback_from"]``). The fallback's grasp must meet :attr:`quality_floor` too."""
+        (``solver["fallback_from"]``). The fallback pipeline has this one's :attr:`quality_floor`
+        (:attr:`fallback`): its grasps must meet it too."""
         fb = self.fallback
         b = fb.attempt(i, loads=False)
         if "build" in fb.timings:       # built on first need: one-off, listed with this build
             self.timings["build"] = self.timings.get("build", 0.0) + fb.timings.pop("build")
-        if b.verified and self.quality_floor is not None and b.quality < self.quality_floor:
-            b.verified = False
-            b.reasons.append(_under_floor(b.quality, self.quality_floor))
-            b.grasp.verification.update(passed=False, reasons=b.reasons)
         first = {"formulation": a.grasp.solver["formulation"], "status": a.status,
                  "solvers": a.grasp.solver.get("solvers", []), "iterations": a.iterations, "time": a.time,
                  "reasons": a.reasons, **({"first_try": a.grasp.solver["first_try"]}
