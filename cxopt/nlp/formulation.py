@@ -20,8 +20,7 @@ from ..errors import FormulationError
 from ..paths import formulations_dir
 from ..textfile import usable_path
 from ..tomlread import Table, load_toml
-from . import dense_sqp
-from .sqp import sqp_options
+from . import dense_sqp, sqp
 
 CONTACT_CHOICES = ("warm_start", "complementarity", "both")
 SET_MODES = ("hard", "penalty", "off")
@@ -226,7 +225,7 @@ def load_formulation(name_or_path: "str | Path | Formulation", _nested: bool = F
     solver.allow("method", "fallback")
     d = Formulation("", None, "")
     method = solver.str("method", d.solver, choices=METHODS)
-    sqp = top.table("sqp", {})
+    sqp_table = top.table("sqp", {})
     w = _weights(top.table("weights", {}))
     s = _smoothing(top.table("smoothing", {}))
     form = Formulation(
@@ -242,7 +241,7 @@ def load_formulation(name_or_path: "str | Path | Formulation", _nested: bool = F
         ipopt_retry=_ipopt(top.table("ipopt_retry", dict(RETRY_DEFAULT))),
         ipopt_mesh=_ipopt(top.table("ipopt_mesh", {})), ipopt_retry_mesh=_ipopt(top.table("ipopt_retry_mesh", {})),
         fixed_pose_combinations=_whole(warm, "fixed_pose_combinations", 1, MAX_FIXED_POSE_COMBINATIONS),
-        solver=method, sqp=_dense_sqp_options(sqp) if method == "dense_sqp" else sqp_options(sqp),
+        solver=method, sqp=_sqp_options(sqp_table, dense_sqp if method == "dense_sqp" else sqp),
         fallback=_fallback(solver, path, _nested))
     if form.sqp and form.solver == "ipopt":
         top.fail("sqp", "options of an SQP that solver.method = \"ipopt\" never runs: set solver.method = \"sqp\" or \"dense_sqp\"")
@@ -255,10 +254,11 @@ def load_formulation(name_or_path: "str | Path | Formulation", _nested: bool = F
     return form
 
 
-def _dense_sqp_options(t: Table) -> dict:
-    """The ``[sqp]`` table of ``method = "dense_sqp"``, key by key (:mod:`cxopt.nlp.dense_sqp`)."""
+def _sqp_options(t: Table, module) -> dict:
+    """The ``[sqp]`` table checked key by key by ``module``'s ``option_problem``
+    (:mod:`cxopt.nlp.sqp`'s for CasADi's sqpmethod, :mod:`cxopt.nlp.dense_sqp`'s for cxopt's)."""
     for k, v in t.data.items():
-        problem = dense_sqp.option_problem(k, v)
+        problem = module.option_problem(k, v)
         if problem:
             t.fail(k, problem)
     return dict(t.data)

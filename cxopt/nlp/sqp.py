@@ -12,7 +12,7 @@ time the two solves'. Where the SQP does solve a start, its point is the SQP's (
 instance within 2 mrad of Ipopt's); whether it is faster depends on the programme: measured in
 ``formulations/adequate_sqp.md`` (faster on the paper's 4-D instance, 5–7× slower on 19-D ones).
 
-:func:`sqp_options` checks a formulation's ``[sqp]`` table: each key one of ``sqpmethod``'s
+:func:`option_problem` checks a formulation's ``[sqp]`` table: each key one of ``sqpmethod``'s
 own number, whole-number, boolean or string options (CasADi's list), of its type and range;
 values CasADi 3.8 crashes on are refused (:data:`_REFUSED`).
 """
@@ -76,17 +76,6 @@ def option_problem(key: str, value) -> str | None:
         if key in _OPEN_UNIT and not 0 < value < 1:
             return f"must be between 0 and 1 (exclusive), got {value!r}"
     return None
-
-
-def sqp_options(t) -> dict:
-    """The ``[sqp]`` table ``t`` (:class:`~cxopt.tomlread.Table`) checked key by key."""
-    out = {}
-    for k, v in t.data.items():
-        problem = option_problem(k, v)
-        if problem:
-            t.fail(k, problem)
-        out[k] = v
-    return out
 
 
 def make_sqp(compiled, options: dict) -> ca.Function:
