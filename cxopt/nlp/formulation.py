@@ -272,17 +272,17 @@ def _fallback(solver: Table, path: Path, nested: bool) -> str:
     name = solver.str("fallback", "")
     if not name or nested:
         return name
-    if name.endswith(".toml") or "/" in name:
-        target = Path(name) if Path(name).is_absolute() else path.parent / name
+    is_path = name.endswith(".toml") or "/" in name
+    if is_path:
+        target = (path.parent / name).resolve()         # an absolute name stays itself
         if not target.is_file():
             solver.fail("fallback", f"{name!r}: no such file (a path is read from the file's folder, {path.parent})")
-        target = target.resolve()
+    elif name in formulation_names():
+        target = resolve_formulation_path(name).resolve()
     else:
-        target = resolve_formulation_path(name) if name in formulation_names() else None
-        if target is None:
-            solver.fail("fallback", f"{name!r} is no shipped formulation ({', '.join(formulation_names())}; "
-                                    "or give a .toml path)")
-    if target.resolve() == path.resolve():
+        solver.fail("fallback", f"{name!r} is no shipped formulation ({', '.join(formulation_names())}; "
+                                "or give a .toml path)")
+    if target == path.resolve():
         solver.fail("fallback", "names this formulation itself")
     try:
         fb = load_formulation(target, _nested=True)
@@ -290,7 +290,7 @@ def _fallback(solver: Table, path: Path, nested: bool) -> str:
         solver.fail("fallback", f"{name!r} does not load: {exc}")
     if fb.fallback:
         solver.fail("fallback", f"{name!r} has a fallback of its own ({fb.fallback!r}): one level only")
-    return name if not (name.endswith(".toml") or "/" in name) else str(target)
+    return str(target) if is_path else name
 
 
 def _objective_terms(form: Formulation) -> list[str]:
