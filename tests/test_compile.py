@@ -39,14 +39,32 @@ def test_split_keeps_every_statement_once():
     assert split_source("other", "int f(void) { return 1; }\n") == {"other": "int f(void) { return 1; }\n"}
 
 
+def _calling_function() -> ca.Function:
+    """A long SX function with call nodes of a ``never_inline`` function between its
+    straight-line runs (as the self-collision rows of :mod:`cxopt.nlp.sphere_box`)."""
+    u = ca.SX.sym("u", 3)
+    inner = ca.Function("inner", [u], [ca.sin(u) * u[0] + ca.exp(-u[2]), ca.sumsqr(u)], {"never_inline": True})
+    x = ca.SX.sym("x", 5)
+    e = x
+    for k in range(30):
+        e = ca.vertcat(ca.sin(e[1:] * e[:-1]) + ca.sqrt(ca.fabs(e[0]) + 1), ca.fmax(e[0], 0.1) ** 2)
+        if k % 3 == 0:
+            a, b = inner(e[k % 3:k % 3 + 3])
+            e = ca.vertcat(e[:3] + a, e[3:] * b)
+    return ca.Function("fc", [x], [e, ca.jacobian(e, x)])
+
+
+@pytest.mark.parametrize("make", [_function, _calling_function], ids=["straight", "with calls"])
 @needs_cc
-def test_split_library_is_bit_identical_to_the_interpreter(tmp_path):
-    fn = _function()
-    cg = ca.CodeGenerator("fx.c", {"with_header": False})
+def test_split_library_is_bit_identical_to_the_interpreter(tmp_path, make):
+    fn = make()
+    cg = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False})
     cg.add(fn)
-    lib = tmp_path / "fx.so"
-    comp._compile(split_source("fx", cg.dump(), lines_per_part=50, lines_per_file=300), lib)
-    ext = ca.external("fx", str(lib))
+    lib = tmp_path / f"{fn.name()}.so"
+    files = split_source(fn.name(), cg.dump(), lines_per_part=50, lines_per_file=300)
+    assert len(files) > 3
+    comp._compile(files, lib)
+    ext = ca.external(fn.name(), str(lib))
     for v in (np.linspace(0.1, 0.9, 5), np.array([0.5, -0.2, 0.3, 1.5, -0.7])):
         for a, b in zip(ext(v), fn(v)):
             assert np.array_equal(np.asarray(a), np.asarray(b))
@@ -61,10 +79,12 @@ def test_compile_error_names_the_compiler(tmp_path):
 def test_cache_key_follows_the_programme():
     x, p = ca.SX.sym("x", 2), ca.SX.sym("p")
     nlp = {"x": x, "p": p, "f": ca.sumsqr(x - p), "g": ca.vertcat(x[0] * x[1], ca.sin(x[0]))}
-    key = comp._cache_key(nlp, np.ones(2))
-    assert key == comp._cache_key(dict(nlp), np.ones(2))                  # deterministic
-    assert key != comp._cache_key(nlp, np.array([1, 0]))                  # curvature mask
-    assert key != comp._cache_key({**nlp, "g": ca.vertcat(x[0] * x[1], ca.cos(x[0]))}, np.ones(2))
+    jac = ca.jacobian(nlp["g"], x)
+    key = comp._cache_key(nlp, np.ones(2), jac)
+    assert key == comp._cache_key(dict(nlp), np.ones(2), ca.jacobian(nlp["g"], x))   # deterministic
+    assert key != comp._cache_key(nlp, np.array([1, 0]), jac)                        # curvature mask
+    assert key != comp._cache_key({**nlp, "g": ca.vertcat(x[0] * x[1], ca.cos(x[0]))}, np.ones(2), jac)
+    assert key != comp._cache_key(nlp, np.ones(2), 2 * jac)      # a Jacobian written out, not g's AD
 
 
 @needs_cc

@@ -107,6 +107,28 @@ def _check_symbolic(kin: CasadiKinematics, model: pin.Model, seed: int = 2):
             np.testing.assert_allclose(np.array(v), r, atol=TOL, rtol=0)
 
 
+def _check_twists(kin: CasadiKinematics, model: pin.Model, seed: int = 4):
+    """joint_twists: v + ω × p summed per q index == point_jacobian's columns at a point p fixed
+    to each frame; None exactly for the frames a continuous (RUB) joint moves."""
+    rng = np.random.default_rng(seed)
+    rub = {j for j in range(1, model.njoints) if model.joints[j].shortname().startswith("JointModelRUB")}
+    for _ in range(3):
+        q = _random_q(model, rng)
+        for fid, name in enumerate(kin.frame_names):
+            if kin.frame_id(name) != fid:
+                continue
+            tw = kin.joint_twists(q, name)
+            assert (tw is None) == bool(rub & set(model.supports[model.frames[fid].parentJoint]))
+            if tw is None:
+                continue
+            lp = rng.normal(scale=0.05, size=3)
+            p = np.array(kin.point(q, name, lp)).ravel()
+            J = np.zeros((3, kin.nq))
+            for i, v, w in tw.values():
+                J[:, i] += np.array(ca.DM(v)).ravel() + np.cross(np.array(ca.DM(w)).ravel(), p)
+            np.testing.assert_allclose(J, np.array(kin.point_jacobian(q, name, lp)), atol=TOL, rtol=0)
+
+
 def _check_joints_of_frame(kin: CasadiKinematics, model: pin.Model):
     """joints_of_frame == q-indices of the frame's supporting joints (nq == nv: J's nonzero columns)."""
     data = model.createData()
@@ -212,6 +234,7 @@ def test_hand_matches_pinocchio(hand):
     _check_fd(kin, model)
     _check_symbolic(kin, model)
     _check_joints_of_frame(kin, model)
+    _check_twists(kin, model)
     assert kin.q.shape == (model.nq, 1) and kin.nq == model.nq
     if hand == "allegro":
         assert kin.nq == 16
@@ -228,6 +251,7 @@ def test_synthetic_every_joint_type():
     _check_fd(kin, model)
     _check_symbolic(kin, model)
     _check_joints_of_frame(kin, model)
+    _check_twists(kin, model)
     # the world frame depends on nothing; the mimic branch depends on its primaries
     assert kin.joints_of_frame("world_fixed") == []
     ru, pu = model.joints[model.getJointId("ru")].idx_q, model.joints[model.getJointId("pu")].idx_q
@@ -242,6 +266,7 @@ def test_mimic_urdf(mimic_urdf: Path):
     _check_fd(kin, model)
     _check_symbolic(kin, model)
     _check_joints_of_frame(kin, model)
+    _check_twists(kin, model)
     # independent of Pinocchio's mimic: the full model with q_mimic = multiplier * q + offset
     full = pin.buildModelFromUrdf(str(mimic_urdf))
     assert full.nq == 4

@@ -476,3 +476,62 @@ def test_build_nlp_takes_an_instance_name_or_path_as_solve_does(paper, paper_nlp
     for given in ("paper_utah_mit_sphere", paper.path, str(paper.path)):
         nlp = build_nlp(given, "optimal", contacts=CONTACTS, jit=False)
         assert nlp.instance.name == paper.name and nlp.sizes == paper_nlp.sizes
+
+
+def _random_x(sym, rng):
+    return np.array([rng.uniform(v.lower, v.upper) if np.isfinite(v.upper - v.lower) else rng.normal(0, 0.3)
+                     for v in sym.variables])
+
+
+@pytest.mark.parametrize("name, mode", [("paper_utah_mit_sphere", "hard"), ("allegro_sphere", "hard"),
+                                        ("paper_utah_mit_sphere", "penalty")])
+def test_self_collision_jacobians_by_twists_equal_ad(name, mode):
+    """The self-collision rows' Jacobians written out from the joints' twists
+    (:mod:`cxopt.nlp.twists`) equal CasADi's AD of the rows: per block at random points (the
+    Utah-MIT's capsule rows over sphere pairs, the Allegro's over a box), and the programme's
+    whole Jacobian as the compiler gets it (a penalised block's slack columns too)."""
+    import dataclasses
+
+    from cxopt.nlp import compile as comp
+    from cxopt.nlp.formulation import load_formulation
+
+    form = dataclasses.replace(load_formulation("optimal"), self_collision=mode)
+    nlp = build_nlp(load_instance(name), form, jit=False, cache=False)
+    lay, sym = nlp.layout, nlp.problem.sym
+    blocks = [b for b in lay.blocks.values() if b.x_jacobian is not None]
+    assert blocks and {b.name for b in blocks} == {b.name for b in lay.blocks.values() if b.name.startswith("self[")}
+    rng = np.random.default_rng(7)
+    X = [_random_x(sym, rng) for _ in range(4)]
+    for b in blocks:
+        written = ca.Function("w", [sym.x], [b.x_jacobian])
+        ad = ca.Function("ad", [sym.x], [ca.jacobian(b.expr, sym.x)])
+        for x in X:
+            np.testing.assert_allclose(np.array(written(x)), np.array(ad(x)), rtol=1e-9, atol=1e-12)
+    z, p = lay.z(), nlp.problem.p
+    whole = ca.Function("j", [z, p], [comp._jacobian(lay)])
+    ad = ca.Function("ad", [z, p], [ca.jacobian(lay.g(), z)])
+    for x in X[:2]:
+        zz = np.concatenate([x, rng.uniform(0, 0.01, lay.n - len(x))])
+        pp = rng.normal(size=p.numel())
+        np.testing.assert_allclose(np.array(ca.densify(whole(zz, pp))), np.array(ca.densify(ad(zz, pp))),
+                                   rtol=1e-9, atol=1e-12)
+    if mode == "penalty":
+        assert any(name.startswith("slack_lo[self[") for name in lay.groups)
+
+
+def test_box_distance_gradient_is_the_gradient():
+    """The box's written-out gradient equals AD's of its distance off the kinks, and central
+    differences."""
+    from cxopt.nlp.smoothmath import box_distance, box_distance_gradient
+
+    p, h = ca.SX.sym("p", 3), np.array([0.01, 0.02, 0.015])
+    sd, grad = box_distance_gradient(p, h)
+    ref = box_distance(p, h)
+    f = ca.Function("f", [p], [sd, grad, ref, ca.gradient(ref, p)])
+    rng = np.random.default_rng(3)
+    for x in rng.normal(0, 0.03, (500, 3)):
+        a, g, b, g_ad = (np.array(v).ravel() for v in f(x))
+        assert a[0] == b[0]
+        np.testing.assert_allclose(g, g_ad, atol=1e-12)
+        fd = [(float(f(x + e)[0]) - float(f(x - e)[0])) / 2e-7 for e in np.eye(3) * 1e-7]
+        np.testing.assert_allclose(g, fd, atol=1e-6)

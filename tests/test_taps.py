@@ -134,7 +134,7 @@ def test_compiled_mesh_programme_equals_the_interpreted_one(meshy, monkeypatch):
     from cxopt.nlp import compile as comp
 
     monkeypatch.setattr(comp, "_compiled_functions",
-                        lambda nlp, curvature: {fn.name(): fn for fn in comp._oracles(nlp, curvature)})
+                        lambda nlp, curvature, jac: {fn.name(): fn for fn in comp._oracles(nlp, curvature, jac)})
     fast, slow = (build_nlp(meshy, "optimal", jit=j, cache=False) for j in (True, False))
     assert fast.compiled.jit and fast.problem.sym.taps
     f_fast, f_slow = (str(nlp.compiled.nlp["f"]) for nlp in (fast, slow))   # which f each programme calls

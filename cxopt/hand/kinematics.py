@@ -311,6 +311,26 @@ class CasadiKinematics:
                 add(jt.iq + 1, c * axr - s * aaxr)
         return _cast(_cast(self._assemble(cols, 3, self.nq), q), pt)
 
+    def joint_twists(self, q, frame: str) -> dict[int, tuple[int, object, object]] | None:
+        """Joint id -> (iq, v shape=(3,1) [m], ω shape=(3,1) [rad]) of every joint moving
+        ``frame``: the world twist, at the root origin, per unit of q[iq], so that every point p
+        fixed to the frame moves as d(p)/dq[iq] = v + ω × p (the sum over the joints of one iq:
+        a mimic joint carries its scale). None if a continuous (RUB) joint moves the frame: its
+        (cos, sin) columns are no twist."""
+        walk = self._walk(self._as_q(q))
+        out: dict[int, tuple[int, object, object]] = {}
+        for j in self._ancestors(self.frame_id(frame)):
+            jt = self._joints[j - 1]
+            if jt.kind == "fixed":
+                continue
+            if jt.kind == "RUB":
+                return None
+            Rj, pj = walk[j]
+            aw = ca.mtimes(Rj, ca.DM(jt.axis))
+            w, v = (ca.DM.zeros(3, 1), aw) if jt.kind == "P" else (aw, ca.cross(pj, aw))
+            out[j] = (jt.iq, v * jt.scale, w * jt.scale) if jt.scale != 1.0 else (jt.iq, v, w)
+        return out
+
     @staticmethod
     def _assemble(cols: dict, rows: int, n: int):
         zero = ca.DM.zeros(rows, 1)

@@ -29,6 +29,9 @@ class Block:
         curvature: the rows' second derivatives enter the Lagrangian's Hessian (False: Ipopt
             sees them as locally linear — exact wherever their multipliers vanish, i.e. while
             they are inactive, which is the usual case for clearance rows).
+        x_jacobian: ∂expr/∂x in the variable group ``"x"`` (the configuration), shape=(m, n_x),
+            where the set writes its gradients out (:attr:`cxopt.nlp.rows.Rows.jacobian`);
+            None: CasADi differentiates ``expr``. The other groups (slacks) are always AD's.
         rows: the block's row range in the stacked constraint vector (set by :class:`Layout`).
     """
 
@@ -40,6 +43,7 @@ class Block:
     kind: str = "set"
     penalised: bool = False
     curvature: bool = True
+    x_jacobian: ca.SX | None = None
     rows: range = field(default_factory=lambda: range(0))
 
     def __post_init__(self):
@@ -120,8 +124,9 @@ class Layout:
         if not keep:
             return None
         if len(keep) < len(block):
+            jac = None if block.x_jacobian is None else ca.vertcat(*[block.x_jacobian[i, :] for i in keep])
             block = Block(block.name, ca.vertcat(*[block.expr[i] for i in keep]), [block.labels[i] for i in keep],
-                          block.lb[keep], block.ub[keep], block.kind, block.penalised, block.curvature)
+                          block.lb[keep], block.ub[keep], block.kind, block.penalised, block.curvature, jac)
         block.rows = range(self.m, self.m + len(block))
         self.m += len(block)
         self.blocks[block.name] = block
@@ -133,6 +138,16 @@ class Layout:
 
     def z(self) -> ca.SX:
         return ca.vertcat(*[v.sym for v in self.groups.values()]) if self.groups else ca.SX(0, 1)
+
+    def written_jacobian(self, block: Block) -> ca.SX | None:
+        """∂expr/∂z, shape=(m, n), of a block with its ``x_jacobian``: those columns for the group
+        ``"x"``, AD's for the others (its slacks, if penalised); None for a block without."""
+        if block.x_jacobian is None:
+            return None
+        cols = [block.x_jacobian if name == "x" else
+                (ca.jacobian(block.expr, v.sym) if ca.depends_on(block.expr, v.sym) else ca.SX(len(block), len(v)))
+                for name, v in self.groups.items()]
+        return ca.horzcat(*cols)
 
     def curvature_mask(self) -> np.ndarray:
         """1 for rows whose curvature enters the Hessian, 0 otherwise, shape=(m,)."""

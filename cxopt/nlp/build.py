@@ -118,7 +118,8 @@ def assemble(instance, form: Formulation, slots: int | None = None) -> Problem:
     def add(name, rows: R.Rows, lb, ub, mode="hard", kind="set", curvature=True):
         if mode == "off" or len(rows) == 0:
             return None
-        b = lay.add_block(Block(name, rows.expr, rows.labels, lb, ub, kind, mode == "penalty", curvature))
+        b = lay.add_block(Block(name, rows.expr, rows.labels, lb, ub, kind, mode == "penalty", curvature,
+                                rows.jacobian))
         if b is not None and b.penalised:
             penalised.append(b)
         return b

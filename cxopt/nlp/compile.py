@@ -135,10 +135,11 @@ def make_solver(problem, jit: bool) -> CompiledNLP:
     err = ""
     oracles = None
     curvature = lay.curvature_mask()
+    jac = _jacobian(lay)
     fg = None
     if jit:
         try:
-            compiled = _compiled_functions(nlp, curvature)
+            compiled = _compiled_functions(nlp, curvature, jac)
             oracles = {opt: compiled[name] for opt, name in zip(("grad_f", "jac_g", "hess_lag"), ORACLES)}
             fg = compiled["nlp_f"], compiled["nlp_g"]
         except Exception as exc:  # noqa: BLE001 - any compiler/loader failure means: interpret
@@ -148,8 +149,8 @@ def make_solver(problem, jit: bool) -> CompiledNLP:
         nlp = _external_programme(nlp, *fg)
     if oracles is None:
         oracles = {}
-        if taps or not curvature.all():
-            funcs = _oracles(nlp, curvature)
+        if taps or not curvature.all() or any(b.x_jacobian is not None for b in lay.blocks.values()):
+            funcs = _oracles(nlp, curvature, jac)
             oracles = {"grad_f": funcs[2], "jac_g": funcs[3], "hess_lag": funcs[4]}
             if not taps:   # CasADi differentiates f itself, as without a mask
                 del oracles["grad_f"]
@@ -202,9 +203,10 @@ def _with_taps(nlp: dict, oracles: dict, p, taps, fg=None) -> tuple[dict, dict]:
 
 
 # ---------------------------------------------------------------------------------------------
-def _oracles(nlp: dict, curvature=None) -> list[ca.Function]:
+def _oracles(nlp: dict, curvature=None, jac=None) -> list[ca.Function]:
     """The five functions Ipopt needs, with CasADi's names and signatures. ``curvature``
-    (shape=(m,), 0/1): rows whose second derivatives enter the Hessian (default all)."""
+    (shape=(m,), 0/1): rows whose second derivatives enter the Hessian (default all); ``jac``:
+    ∂g/∂x (default CasADi's AD of g, :func:`_jacobian`)."""
     x, p, f, g = nlp["x"], nlp["p"], nlp["f"], nlp["g"]
     lam_f = ca.SX.sym("lam_f")
     lam_g = ca.SX.sym("lam_g", g.numel(), 1)
@@ -215,41 +217,49 @@ def _oracles(nlp: dict, curvature=None) -> list[ca.Function]:
         ca.Function("nlp_f", [x, p], [f], ["x", "p"], ["f"]),
         ca.Function("nlp_g", [x, p], [g], ["x", "p"], ["g"]),
         ca.Function("nlp_grad_f", [x, p], [f, ca.gradient(f, x)], ["x", "p"], ["f", "grad_f_x"]),
-        ca.Function("nlp_jac_g", [x, p], [g, _jacobian(g, x, curvature)], ["x", "p"], ["g", "jac_g_x"]),
+        ca.Function("nlp_jac_g", [x, p], [g, ca.jacobian(g, x) if jac is None else jac], ["x", "p"], ["g", "jac_g_x"]),
         ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [hess], ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"]),
     ]
 
 
-def _jacobian(g, x, curvature):
-    """∂g/∂x. Rows without curvature (clearance rows: each depends on a few joints) by one
-    reverse sweep each — cheaper than CasADi's column colouring across the whole vector."""
-    if curvature is None or np.all(np.asarray(curvature) > 0):
-        return ca.jacobian(g, x)
-    mask = np.asarray(curvature) > 0
-    parts, start = [], 0
-    while start < len(mask):
-        stop = start
-        while stop < len(mask) and mask[stop] == mask[start]:
-            stop += 1
-        rows = g[start:stop]
-        if mask[start]:
-            parts.append(ca.jacobian(rows, x))
+def _jacobian(layout) -> ca.SX:
+    """∂g/∂z of the layout's blocks, in their order: a block's written-out gradients where it has
+    them (:meth:`~cxopt.nlp.blocks.Layout.written_jacobian`: the self-collision rows by the
+    joints' twists), else AD — rows without curvature (clearance rows: each depends on a few
+    joints) by one reverse sweep each, cheaper than CasADi's column colouring across the whole
+    vector; runs of rows with curvature together."""
+    z = layout.z()
+    parts, run = [], []
+
+    def flush():
+        if run:
+            parts.append(ca.jacobian(ca.vertcat(*run), z))
+            run.clear()
+
+    for b in layout.blocks.values():
+        written = layout.written_jacobian(b)
+        if written is not None:
+            flush()
+            parts.append(written)
+        elif b.curvature:
+            run.append(b.expr)
         else:
-            parts.append(ca.vertcat(*[ca.jacobian(rows[i], x) for i in range(stop - start)]))
-        start = stop
-    return ca.vertcat(*parts)
+            flush()
+            parts.extend(ca.jacobian(b.expr[i], z) for i in range(len(b)))
+    flush()
+    return ca.vertcat(*parts) if parts else ca.SX(0, z.numel())
 
 
 ORACLES = ("nlp_grad_f", "nlp_jac_g", "nlp_hess_l")   # the compiled derivatives, by CasADi's names
 COMPILED = ("nlp_f", "nlp_g", *ORACLES)
 
 
-def _compiled_functions(nlp: dict, curvature) -> dict[str, ca.Function]:
+def _compiled_functions(nlp: dict, curvature, jac) -> dict[str, ca.Function]:
     """f, g and the derivative oracles as compiled C (disk cache), by CasADi's names
     (:data:`COMPILED`)."""
-    lib = cache_dir() / f"nlp_{_cache_key(nlp, curvature)}.so"
+    lib = cache_dir() / f"nlp_{_cache_key(nlp, curvature, jac)}.so"
     if not _whole_library(lib):
-        funcs = _oracles(nlp, curvature)
+        funcs = _oracles(nlp, curvature, jac)
         size = sum(fn.n_instructions() for fn in funcs)
         if size > JIT_MAX_INSTRUCTIONS:
             raise RuntimeError(f"{size} instructions > CXOPT_JIT_MAX_INSTRUCTIONS = {JIT_MAX_INSTRUCTIONS} "
@@ -286,12 +296,13 @@ def _whole_library(lib: Path) -> bool:
     return shoff + shentsize * shnum <= len(data)
 
 
-def _cache_key(nlp: dict, curvature) -> str:
-    """The compiled library's name: a hash of what determines its code — the programme (f and g
-    serialized), the curvature mask, the compiler flags, CasADi's version and the code that
+def _cache_key(nlp: dict, curvature, jac) -> str:
+    """The compiled library's name: a hash of what determines its code — the programme (f, g
+    and the Jacobian ``jac`` serialized: its written-out rows are no function of g's
+    expression), the curvature mask, the compiler flags, CasADi's version and the code that
     derives and writes the oracles (this module and :mod:`cxopt.nlp.csplit`). Cheaper than
     generating the C (a cache hit then costs no code generation)."""
-    fg = ca.Function("nlp_fg", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]])
+    fg = ca.Function("nlp_fg", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"], jac])
     h = hashlib.sha1(fg.serialize().encode())
     h.update(np.asarray(curvature, np.int8).tobytes())
     h.update(" ".join([*CFLAGS, ca.__version__]).encode())

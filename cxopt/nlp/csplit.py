@@ -19,6 +19,10 @@ _DECL = re.compile(r"^  casadi_real (a\d+(, a\d+)*);$")
 _VAR = re.compile(r"\ba(\d+)\b")
 # the statements CasADi's SX code generator writes in a body: assignments, guarded outputs
 _STATEMENT = re.compile(r"^  (a\d+=.*;|if \(res\[\d+\]!=0\) .*;)$")
+# and around a call of another function (a ``never_inline`` call node): its argument and result
+# pointers into w, the copies in and out, the call; these stay in the driver, which has w and iw
+_CALL = re.compile(r"^  ((arg|res)\[\d+\]=(w\+\d+|0);|w\[\d+\] = a\d+;|a\d+ = w\[\d+\];"
+                   r"|if \(casadi_f\d+\(arg\+\d+, res\+\d+, iw, w\+\d+, 0\)\) return 1;)$")
 # CasADi's preamble (includes, prefixed helper functions) ends here; exported symbols follow
 _PREAMBLE_END = "/* Configuration this file was compiled with */"
 
@@ -65,7 +69,8 @@ def split_source(name: str, source: str, lines_per_part: int = LINES_PER_PART,
 
 def _cut(lines: list[str], start: int, prefix: str, per_part: int):
     """(the driver's lines, the part functions' lines, the index after the function) or None
-    if the function is short or not in the expected form."""
+    if the function is short or not in the expected form. Calls of other functions (their
+    pointer set-up, copies and the call) stay in the driver, between the parts, in order."""
     j = start + 1
     n_vars = 0
     while j < len(lines) and _DECL.match(lines[j]):
@@ -73,7 +78,7 @@ def _cut(lines: list[str], start: int, prefix: str, per_part: int):
         j += 1
     body_start = j
     while j < len(lines) and lines[j] != "  return 0;":
-        if not _STATEMENT.match(lines[j]):
+        if not (_STATEMENT.match(lines[j]) or _CALL.match(lines[j])):
             return None
         j += 1
     if j + 1 >= len(lines) or lines[j + 1] != "}":
@@ -86,13 +91,25 @@ def _cut(lines: list[str], start: int, prefix: str, per_part: int):
         return f"a[{int(m.group(1))}]"   # a0009 -> a[9] (no octal literals)
 
     signature = "void {}(const casadi_real** arg, casadi_real** res, casadi_real* a)"
-    names = [f"{prefix}_part{k}" for k in range(0, (len(body) + per_part - 1) // per_part)]
-    parts = []
-    for k, part in enumerate(names):
-        chunk = body[k * per_part:(k + 1) * per_part]
-        parts.append([signature.format(part) + " {", *(_VAR.sub(index, ln) for ln in chunk), "}"])
-    driver = [signature.format(p) + ";" for p in names]
+    parts, steps, chunk = [], [], []
+
+    def close():
+        if chunk:
+            name = f"{prefix}_part{len(parts)}"
+            parts.append([signature.format(name) + " {", *(_VAR.sub(index, ln) for ln in chunk), "}"])
+            steps.append(f"  {name}(arg, res, a);")
+            chunk.clear()
+
+    for ln in body:
+        if _CALL.match(ln):
+            close()
+            steps.append(_VAR.sub(index, ln))
+        else:
+            chunk.append(ln)
+            if len(chunk) >= per_part:
+                close()
+    close()
+    driver = [signature.format(part[0].split("(")[0].split()[-1]) + ";" for part in parts]
     # the work variables live on the stack, one array (8 bytes each) shared by the parts
-    driver += [lines[start], f"  casadi_real a[{n_vars}];", *(f"  {p}(arg, res, a);" for p in names),
-               "  return 0;", "}"]
+    driver += [lines[start], f"  casadi_real a[{n_vars}];", *steps, "  return 0;", "}"]
     return driver, parts, j + 2

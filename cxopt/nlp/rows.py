@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from . import sphere_box, twists
 from .smoothmath import safe_norm, softmin
 
 
@@ -23,11 +24,13 @@ class Rows:
     expr: ca.SX
     labels: list[str] = field(default_factory=list)
     extra: list[float] = field(default_factory=list)   # per-row error bound [m] to add to a margin
+    jacobian: ca.SX | None = None   # ∂expr/∂sym.x, shape=(m, n), where the set writes it out (else AD)
 
     @classmethod
-    def of(cls, exprs: list, labels: list[str], extra: list[float] | None = None) -> "Rows":
+    def of(cls, exprs: list, labels: list[str], extra: list[float] | None = None,
+           jacobian: ca.SX | None = None) -> "Rows":
         return cls(ca.vertcat(*exprs) if exprs else ca.SX(0, 1), list(labels),
-                   list(extra) if extra is not None else [0.0] * len(labels))
+                   list(extra) if extra is not None else [0.0] * len(labels), jacobian)
 
     def __len__(self) -> int:
         return len(self.labels)
@@ -54,20 +57,32 @@ def self_rows(sym, link_pairs: list[tuple[str, str]]) -> Rows:
     the other's (a's) spheres, sd_b(centre) − radius; otherwise over sphere pairs,
     |c_i − c_k| − r_i − r_k. Only spheres (pairs) that come near in sampled configurations
     enter (:mod:`cxopt.nlp.pruning`); link pairs that never come near are left out. ``extra``:
-    the sphere sets' error bound per row, added to the margin by the builder."""
-    exprs, labels, extra = [], [], []
+    the sphere sets' error bound per row, added to the margin by the builder. ``jacobian``: the
+    rows' gradients by the joints' twists (:mod:`cxopt.nlp.twists`), when no continuous joint
+    moves the links."""
+    exprs, labels, extra, grads = [], [], [], []
     for a, b in link_pairs:
         if a not in sym.spheres or b not in sym.spheres:
             continue
         if sym.has_shape(a) and (not sym.has_shape(b) or len(sym.radii(a)) > len(sym.radii(b))):
             a, b = b, a
-        if sym.has_shape(b):
+        if sym.has_shape(b) and sphere_box.is_box(sym, b):
+            keep = sym.close_spheres(a, b)
+            if not len(keep):
+                continue
+            value, N, M_a = sphere_box.sphere_box_row(sym, a, b, keep)     # one call of a shared function
+            M_b = M_a
+            err = sym.sphere_errors[a]
+        elif sym.has_shape(b):
             keep = sym.close_spheres(a, b)
             if not len(keep):
                 continue
             C = sym.centres(a)
-            sd, _ = sym.link_sd(b, ca.horzcat(*[C[:, int(i)] for i in keep]), cheap=True)
-            gaps = (sd - ca.DM(sym.radii(a)[keep]).T).T
+            fd = sym.link_sd_in_frame(b, ca.horzcat(*[C[:, int(i)] for i in keep]), cheap=True)
+            value, w = softmin((fd.sd - ca.DM(sym.radii(a)[keep]).T).T, sym.tau)
+            N, M = twists.wrench(fd.points, fd.gradient, w)       # in b's primitive's frame
+            N = ca.mtimes(fd.R, N)
+            M_a = M_b = ca.mtimes(fd.R, M) + ca.cross(fd.t, N)
             err = sym.sphere_errors[a]
         else:
             pairs = sym.close_sphere_pairs(a, b)
@@ -75,12 +90,19 @@ def self_rows(sym, link_pairs: list[tuple[str, str]]) -> Rows:
                 continue
             Ca, Cb = sym.centres(a), sym.centres(b)
             ra, rb = sym.radii(a), sym.radii(b)
-            gaps = ca.vertcat(*[safe_norm(Ca[:, i] - Cb[:, k]) - float(ra[i] + rb[k]) for i, k in pairs])
+            Pa, Pb = ca.horzcat(*[Ca[:, i] for i, _ in pairs]), ca.horzcat(*[Cb[:, k] for _, k in pairs])
+            norms = ca.horzcat(*[safe_norm(Pa[:, c] - Pb[:, c]) for c in range(len(pairs))])
+            value, w = softmin((norms - ca.DM([ra[i] + rb[k] for i, k in pairs]).T).T, sym.tau)
+            n = (Pa - Pb) / ca.repmat(norms, 3, 1)
+            N, M_a = twists.wrench(Pa, n, w)
+            M_b = twists.wrench(Pb, n, w)[1]
             err = sym.sphere_errors[a] + sym.sphere_errors[b]
-        exprs.append(softmin(gaps, sym.tau)[0])
+        exprs.append(value)
         labels.append(f"{a}|{b}")
         extra.append(err)
-    return Rows.of(exprs, labels, extra)
+        grads.append(twists.pair_gradient(sym, a, b, N, M_a, M_b))
+    jacobian = ca.vertcat(*grads) if grads and all(g is not None for g in grads) else None
+    return Rows.of(exprs, labels, extra, jacobian)
 
 
 def obstacle_rows(sym, links: list[str], k: int) -> Rows:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import NamedTuple
 
 import casadi as ca
 import numpy as np
@@ -23,7 +24,7 @@ from . import pruning
 from .linkshapes import link_primitives
 from .spheres import link_errors, nlp_sphere_sets
 from ..geometry.pose import quat_to_matrix, quat_to_matrix_ca
-from .smoothmath import box_distance, safe_norm, softmin
+from .smoothmath import box_distance_gradient, safe_norm, softmin
 from .taps import N_DATA, Taps
 
 
@@ -57,6 +58,17 @@ class LinkContact:
     distance: ca.SX
     point: ca.SX
     normal: ca.SX
+
+
+class FrameDistance(NamedTuple):
+    """A link's smooth signed distance at k points, in one frame (R, t) placed in the root frame:
+    sd shape=(1, k) [m], gradient and points shape=(3, k) in that frame (world = R·local + t)."""
+
+    sd: ca.SX
+    gradient: ca.SX
+    points: ca.SX
+    R: object
+    t: object
 
 
 class SymbolicPoint:
@@ -129,6 +141,12 @@ class SymbolicPoint:
         """Indices in ``x`` of a payload's quaternion (empty if its rotation is frozen)."""
         return [k for k, v in enumerate(self.variables) if v.kind == "quaternion" and v.owner == payload]
 
+    @cached_property
+    def q_jacobian(self) -> ca.DM:
+        """∂q/∂x, shape=(nq, n): how the joint vector depends on the variables (a constant
+        selection: each free joint is one variable)."""
+        return ca.evalf(ca.jacobian(self.q, self.x))
+
     def depends(self, expr) -> bool:
         """True if ``expr`` depends on any configuration variable."""
         return bool(ca.depends_on(ca.SX(expr), self.x))
@@ -187,10 +205,11 @@ class SymbolicPoint:
         if key not in self._sd_functions:
             p = ca.SX.sym("p", 3, 1)
             if cheap and getattr(shape, "kind", "") == "box":
-                sd = box_distance(p, shape.half_extents)
+                sd, grad = box_distance_gradient(p, shape.half_extents)
             else:
                 sd = shape.smooth_sd(p)
-            self._sd_functions[key] = ca.Function(f"sd_{len(self._sd_functions)}", [p], [sd, ca.gradient(sd, p)])
+                grad = ca.gradient(sd, p)
+            self._sd_functions[key] = ca.Function(f"sd_{len(self._sd_functions)}", [p], [sd, grad])
         return self._sd_functions[key]
 
     def _tapped_sd_function(self, key, shape, gradient: bool) -> ca.Function:
@@ -218,6 +237,20 @@ class SymbolicPoint:
         else:
             sd, grad = self._sd_function(key, shape, cheap).map(k)(local)
         return sd, (ca.mtimes(R, grad) if gradient else None)
+
+    def link_sd_in_frame(self, link: str, p_world, cheap: bool = False) -> FrameDistance:
+        """:meth:`link_sd` with its gradients and points in the frame of the link's one
+        primitive (the root frame when it has several, or a mesh): a sum over the points then
+        needs no rotation per point."""
+        prims = self.primitives[link]
+        if len(prims) > 1 or hasattr(prims[0].shape, "taylor_sd"):
+            sd, grad = self.link_sd(link, p_world, cheap)
+            return FrameDistance(sd, grad, p_world, ca.DM.eye(3), ca.DM.zeros(3, 1))
+        R, t = self.link_placement(link)
+        Rp, tp = ca.mtimes(R, ca.DM(prims[0].R)), ca.mtimes(R, ca.DM(prims[0].t)) + t
+        local = self.to_local(Rp, tp, p_world)
+        sd, grad = self._sd_function(("link", f"{link}_0"), prims[0].shape, cheap).map(p_world.shape[1])(local)
+        return FrameDistance(sd, grad, local, Rp, tp)
 
     def payload_sd(self, j: int, p_world, gradient: bool = True):
         """Smooth signed distance of payload ``j`` at world points (3, k): (sd (1, k), ∇ (3, k)
