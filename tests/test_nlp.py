@@ -483,31 +483,36 @@ def _random_x(sym, rng):
                      for v in sym.variables])
 
 
-@pytest.mark.parametrize("name, mode", [("paper_utah_mit_sphere", "hard"), ("allegro_sphere", "hard"),
-                                        ("paper_utah_mit_sphere", "penalty")])
-def test_self_collision_jacobians_by_twists_equal_ad(name, mode):
-    """The self-collision rows' Jacobians written out from the joints' twists
-    (:mod:`cxopt.nlp.twists`) equal CasADi's AD of the rows: per block at random points (the
-    Utah-MIT's capsule rows over sphere pairs, the Allegro's over a box), and the programme's
-    whole Jacobian as the compiler gets it (a penalised block's slack columns too)."""
+@pytest.mark.parametrize("name, formulation, mode", [
+    ("paper_utah_mit_sphere", "optimal", "hard"), ("allegro_sphere", "optimal", "hard"),
+    ("paper_utah_mit_sphere", "optimal", "penalty"), ("allegro_sphere", "adequate_geometry", "hard")])
+def test_written_jacobians_equal_ad(name, formulation, mode):
+    """The Jacobians the sets write out — the self-collision rows' from the joints' twists
+    (:mod:`cxopt.nlp.twists`), the singularity rows' from one sweep per candidate — equal
+    CasADi's AD of the rows: per block at random points (the Utah-MIT's capsule rows over sphere
+    pairs, the Allegro's over a box), and the programme's whole Jacobian as the compiler gets it
+    (a penalised block's slack columns too)."""
     import dataclasses
 
     from cxopt.nlp import compile as comp
     from cxopt.nlp.formulation import load_formulation
 
-    form = dataclasses.replace(load_formulation("optimal"), self_collision=mode)
+    form = dataclasses.replace(load_formulation(formulation), self_collision=mode)
     nlp = build_nlp(load_instance(name), form, jit=False, cache=False)
     lay, sym = nlp.layout, nlp.problem.sym
     blocks = [b for b in lay.blocks.values() if b.x_jacobian is not None]
-    assert blocks and {b.name for b in blocks} == {b.name for b in lay.blocks.values() if b.name.startswith("self[")}
+    assert {b.name for b in blocks} == {b.name for b in lay.blocks.values() if b.name.startswith("self[")
+                                        or b.name == "singular"}
+    assert ("singular" in lay.blocks) == (formulation == "adequate_geometry")
     rng = np.random.default_rng(7)
     X = [_random_x(sym, rng) for _ in range(4)]
-    for b in blocks:
-        written = ca.Function("w", [sym.x], [b.x_jacobian])
-        ad = ca.Function("ad", [sym.x], [ca.jacobian(b.expr, sym.x)])
-        for x in X:
-            np.testing.assert_allclose(np.array(written(x)), np.array(ad(x)), rtol=1e-9, atol=1e-12)
     z, p = lay.z(), nlp.problem.p
+    for b in blocks:
+        written = ca.Function("w", [sym.x, p], [b.x_jacobian])
+        ad = ca.Function("ad", [sym.x, p], [ca.jacobian(b.expr, sym.x)])
+        for x in X:
+            pp = rng.uniform(0, 1, p.numel())      # the singularity slots' selections among them
+            np.testing.assert_allclose(np.array(written(x, pp)), np.array(ad(x, pp)), rtol=1e-9, atol=1e-12)
     whole = ca.Function("j", [z, p], [comp._jacobian(lay)])
     ad = ca.Function("ad", [z, p], [ca.jacobian(lay.g(), z)])
     for x in X[:2]:

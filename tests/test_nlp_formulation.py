@@ -136,8 +136,9 @@ def test_the_settings_key_has_every_setting_and_no_label():
 
 def test_unset_keys_leave_the_settings_key_as_before_they_existed():
     """``fixed_pose_combinations`` unset (``optimal``, ``free_contacts``), the solver left
-    Ipopt without ``[sqp]`` options and no ``solver.fallback`` are not hashed: the settings keys, and so the batch files'
-    content digests, are those of before the keys."""
+    Ipopt without ``[sqp]`` options, no ``solver.fallback`` and ``smoothing.singularity_curvature``
+    at its default are not hashed: the settings keys, and so the batch files' content digests,
+    are those of before the keys."""
     from cxopt.nlp.formulation import _content_hash
 
     for name in ("optimal", "free_contacts", "adequate"):
@@ -145,7 +146,12 @@ def test_unset_keys_leave_the_settings_key_as_before_they_existed():
         before = {k: v for k, v in dataclasses.asdict(form).items()
                   if k not in ("path", "name", "description", "solver", "sqp", "fallback")
                   and not (k == "fixed_pose_combinations" and v is None)}
+        before["smoothing"].pop("singularity_curvature")
         assert form.solver == "ipopt" and not form.sqp and not form.fallback and form.settings_key == _content_hash(before)
+    geometry = load_formulation("adequate_geometry")
+    assert not geometry.smoothing.singularity_curvature
+    on = dataclasses.replace(geometry, smoothing=dataclasses.replace(geometry.smoothing, singularity_curvature=True))
+    assert on.key != geometry.key and on.settings_key != geometry.settings_key
 
 
 def test_retry_options(tmp_path):

@@ -159,7 +159,8 @@ def assemble(instance, form: Formulation, slots: int | None = None) -> Problem:
         # contact-Jacobian measure, the set's rows per slot), below
     sym.save_pruning()
     if form.singularity == "hard":
-        add("singular", sur.singularity_rows(th.singularity_min), -INF, INF)  # lb = 0 for used slots
+        add("singular", sur.singularity_rows(th.singularity_min), -INF, INF,  # lb = 0 for used slots
+            curvature=sm.singularity_curvature)
 
     # ---------------------------------------------------------------- auxiliary and surrogate rows
     for p in instance.payloads:

@@ -83,7 +83,9 @@ class Smoothing:
     complementarity: ε [m] of the relaxed complementarity rows d_l·φ̄_l ≤ ε (the penalty
     weight ``weights.complementarity`` drives the products to 0; the polish makes contacts exact);
     clearance_curvature: the self-collision and obstacle rows' second derivatives enter the
-    Hessian (off by default: exact while those rows are inactive, and far cheaper).
+    Hessian (off by default: exact while those rows are inactive, and far cheaper);
+    singularity_curvature: the same for the hard singularity rows d_s² ≥ d_s,min² (on by
+    default; off, the Hessian drops ~80 % of its instructions on the Allegro).
     """
 
     softmin: float = 2e-4
@@ -95,6 +97,7 @@ class Smoothing:
     cone_epsilon: float = 1e-3
     complementarity: float = 1e-4
     clearance_curvature: bool = False
+    singularity_curvature: bool = True
 
 
 @dataclass(frozen=True)
@@ -158,6 +161,8 @@ class Formulation:
             d.pop("fixed_pose_combinations")
         if d["solver"] == "ipopt" and not d["sqp"]:
             d.pop("solver"), d.pop("sqp")
+        if d["smoothing"]["singularity_curvature"]:
+            d["smoothing"].pop("singularity_curvature")
         if not d["fallback"]:
             d.pop("fallback")
         else:       # what the fallback gives is part of this formulation's grasps

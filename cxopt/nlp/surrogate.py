@@ -105,6 +105,8 @@ class WrenchSurrogate:
     torque_scales: list[float]
     cone_epsilon: float
     centres: list = field(default_factory=list)
+    dets: list = field(default_factory=list)     # each candidate's Gram determinant (SX)
+    x: ca.SX | None = None                       # the configuration variables they depend on
 
     @classmethod
     def build(cls, sym, candidates: list[tuple[str, int]], slots_per_payload: int | None,
@@ -138,7 +140,8 @@ class WrenchSurrogate:
                                       ca.mtimes(D, a), ca.mtimes(G, a), a, None))
         L = [inst.torque_length(p) for p in inst.payloads]
         mu = inst.friction * math.cos(math.pi / inst.friction_edges)
-        return cls(d, u, s, w, list(candidates), slots, mu, L, float(cone_epsilon), _centres(inst, sym.poses))
+        return cls(d, u, s, w, list(candidates), slots, mu, L, float(cone_epsilon), _centres(inst, sym.poses),
+                   [det for _, det in geo], sym.x)
 
     @property
     def bound(self) -> bool:
@@ -214,8 +217,19 @@ class WrenchSurrogate:
         return Rows.of(exprs, [c.name for c in self.slots])
 
     def singularity_rows(self, d_min: float) -> Rows:
-        """Ψ_ds≤ds,min per slot: d_s² − d_min² (≥ 0 outside the set), d_s² the Gram determinant."""
-        return Rows.of([c.gram_det - d_min * d_min for c in self.slots], [c.name for c in self.slots])
+        """Ψ_ds≤ds,min per slot: d_s² − d_min² (≥ 0 outside the set), d_s² the Gram determinant;
+        the Jacobian from one reverse sweep per candidate's determinant (a bound slot's row is
+        its selection's combination of them; AD of the rows together takes ~3× the instructions)."""
+        grads = [ca.jacobian(det, self.x) for det in self.dets]
+        jac = []
+        for c in self.slots:
+            if c.selection is None:
+                jac.append(grads[c.candidate])
+            else:
+                mine = [i for i, cand in enumerate(self.candidates) if cand[1] == c.payload]
+                jac.append(ca.mtimes(c.selection.T, ca.vertcat(*[grads[i] for i in mine])))
+        return Rows.of([c.gram_det - d_min * d_min for c in self.slots], [c.name for c in self.slots], None,
+                       ca.vertcat(*jac) if jac else None)
 
     def force_norm2(self):
         """Σ |f|² over every candidate and test wrench."""

@@ -10,9 +10,10 @@ A distance d(points of a, points of b) with world gradients n_k at its points th
 the twist of each joint against the distance's *wrench*: N = Σ_k n_k (the force) and M_a =
 Σ_k p_k^a × n_k, M_b = Σ_k p_k^b × n_k (its moments about the root origin at a's and b's points;
 a soft minimum weights its terms). A joint moving both links moves them together and drops out.
-Written this way the clearance rows' Jacobian costs a few operations a term and a few a joint,
-where CasADi's reverse sweep of each row walks the two fingers' kinematics again (on the Allegro's
-self-collision rows: 0.72 of the instructions; ``formulations/adequate_geometry.md``).
+Written this way the rows' Jacobian costs a few operations a term and a few a joint, where
+CasADi's reverse sweep of each row walks the two fingers' kinematics again: the Allegro's 109
+self-collision rows with their Jacobian took 204 k CasADi instructions by reverse sweeps, 147 k
+by twists (the box distance's gradient written out too; ``formulations/adequate_geometry.md``).
 """
 
 from __future__ import annotations
