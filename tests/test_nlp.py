@@ -540,3 +540,8 @@ def test_box_distance_gradient_is_the_gradient():
         np.testing.assert_allclose(g, g_ad, atol=1e-12)
         fd = [(float(f(x + e)[0]) - float(f(x - e)[0])) / 2e-7 for e in np.eye(3) * 1e-7]
         np.testing.assert_allclose(g, fd, atol=1e-6)
+    sd, grad = box_distance_gradient(p, [0.5, 0.25, 0.125])     # exact in binary: an exact tie
+    ref = box_distance(p, [0.5, 0.25, 0.125])
+    tie = ca.Function("t", [p], [grad, ca.gradient(ref, p)])([0.0, -0.125, 0.0])   # as near the y face as the z face
+    np.testing.assert_array_equal(np.array(tie[0]).ravel(), np.array(tie[1]).ravel())
+    np.testing.assert_array_equal(np.array(tie[0]).ravel(), [0.0, -0.5, 0.0])

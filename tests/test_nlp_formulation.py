@@ -152,6 +152,9 @@ def test_unset_keys_leave_the_settings_key_as_before_they_existed():
     assert not geometry.smoothing.singularity_curvature
     on = dataclasses.replace(geometry, smoothing=dataclasses.replace(geometry.smoothing, singularity_curvature=True))
     assert on.key != geometry.key and on.settings_key != geometry.settings_key
+    optimal = load_formulation("optimal")            # barrier: no singularity rows, the key as before
+    off = dataclasses.replace(optimal, smoothing=dataclasses.replace(optimal.smoothing, singularity_curvature=False))
+    assert off.key == optimal.key and off.settings_key == optimal.settings_key
 
 
 def test_retry_options(tmp_path):

@@ -161,7 +161,7 @@ class Formulation:
             d.pop("fixed_pose_combinations")
         if d["solver"] == "ipopt" and not d["sqp"]:
             d.pop("solver"), d.pop("sqp")
-        if d["smoothing"]["singularity_curvature"]:
+        if d["smoothing"]["singularity_curvature"] or d["singularity"] != "hard":   # no rows: no effect
             d["smoothing"].pop("singularity_curvature")
         if not d["fallback"]:
             d.pop("fallback")

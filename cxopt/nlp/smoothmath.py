@@ -38,9 +38,10 @@ def box_distance(p, half_extents):
 
 def box_distance_gradient(p, half_extents):
     """(:func:`box_distance`, its gradient shape=(3, 1)) at a local point ``p`` (3, 1), the
-    gradient written out (~20 operations where CasADi's AD of the max and min spends ~50 on
+    gradient written out (~25 operations where CasADi's AD of the max and min spends ~50 on
     their tie rules): sign(p) ⊙ (max(|p| − h, 0)/‖·‖ + e_i*·[inside]), i* the coordinate of
-    the largest |p_i| − h_i (every tied coordinate counts: a kink, met only inside the box).
+    the largest |p_i| − h_i (at a tie, inside the box on a medial plane, the mean of the tied
+    faces' normals, as AD's rule gives).
     ``half_extents``: numbers or a symbol (3, 1)."""
     h = half_extents if isinstance(half_extents, (ca.SX, ca.MX)) else ca.DM(half_extents)
     q = ca.fabs(p) - h
@@ -48,5 +49,6 @@ def box_distance_gradient(p, half_extents):
     outside = ca.sqrt(ca.sumsqr(m) + 1e-18)
     top = ca.mmax(q)
     inside = ca.fmin(top, 0)
-    face = (q >= top) * (top < 0)
+    tied = q >= top
+    face = tied * ((top < 0) / ca.sum1(tied))
     return outside + inside, ca.sign(p) * (m * (1.0 / outside) + face)
