@@ -91,13 +91,13 @@ def _cut(lines: list[str], start: int, prefix: str, per_part: int):
         return f"a[{int(m.group(1))}]"   # a0009 -> a[9] (no octal literals)
 
     signature = "void {}(const casadi_real** arg, casadi_real** res, casadi_real* a)"
-    parts, steps, chunk = [], [], []
+    names, parts, steps, chunk = [], [], [], []
 
     def close():
         if chunk:
-            name = f"{prefix}_part{len(parts)}"
-            parts.append([signature.format(name) + " {", *(_VAR.sub(index, ln) for ln in chunk), "}"])
-            steps.append(f"  {name}(arg, res, a);")
+            names.append(f"{prefix}_part{len(parts)}")
+            parts.append([signature.format(names[-1]) + " {", *(_VAR.sub(index, ln) for ln in chunk), "}"])
+            steps.append(f"  {names[-1]}(arg, res, a);")
             chunk.clear()
 
     for ln in body:
@@ -109,7 +109,7 @@ def _cut(lines: list[str], start: int, prefix: str, per_part: int):
             if len(chunk) >= per_part:
                 close()
     close()
-    driver = [signature.format(part[0].split("(")[0].split()[-1]) + ";" for part in parts]
+    driver = [signature.format(name) + ";" for name in names]
     # the work variables live on the stack, one array (8 bytes each) shared by the parts
     driver += [lines[start], f"  casadi_real a[{n_vars}];", *steps, "  return 0;", "}"]
     return driver, parts, j + 2

@@ -66,23 +66,20 @@ def self_rows(sym, link_pairs: list[tuple[str, str]]) -> Rows:
             continue
         if sym.has_shape(a) and (not sym.has_shape(b) or len(sym.radii(a)) > len(sym.radii(b))):
             a, b = b, a
-        if sym.has_shape(b) and sphere_box.is_box(sym, b):
+        if sym.has_shape(b):
             keep = sym.close_spheres(a, b)
             if not len(keep):
                 continue
-            value, N, M_a = sphere_box.sphere_box_row(sym, a, b, keep)     # one call of a shared function
-            M_b = M_a
-            err = sym.sphere_errors[a]
-        elif sym.has_shape(b):
-            keep = sym.close_spheres(a, b)
-            if not len(keep):
-                continue
-            C = sym.centres(a)
-            fd = sym.link_sd_in_frame(b, ca.horzcat(*[C[:, int(i)] for i in keep]), cheap=True)
-            value, w = softmin((fd.sd - ca.DM(sym.radii(a)[keep]).T).T, sym.tau)
-            N, M = twists.wrench(fd.points, fd.gradient, w)       # in b's primitive's frame
-            N = ca.mtimes(fd.R, N)
-            M_a = M_b = ca.mtimes(fd.R, M) + ca.cross(fd.t, N)
+            if sphere_box.is_box(sym, b):                 # one call of a shared function
+                value, N, M_a = sphere_box.sphere_box_row(sym, a, b, keep)
+            else:
+                C = sym.centres(a)
+                fd = sym.link_sd_in_frame(b, ca.horzcat(*[C[:, int(i)] for i in keep]), cheap=True)
+                value, w = softmin((fd.sd - ca.DM(sym.radii(a)[keep]).T).T, sym.tau)
+                N, M = twists.wrench(fd.points, fd.gradient, w)       # in b's primitive's frame
+                N = ca.mtimes(fd.R, N)
+                M_a = ca.mtimes(fd.R, M) + ca.cross(fd.t, N)
+            M_b = M_a                                     # the same points on both links
             err = sym.sphere_errors[a]
         else:
             pairs = sym.close_sphere_pairs(a, b)
