@@ -65,8 +65,7 @@ def sphere_box_row(sym, a: str, b: str, keep: np.ndarray):
     """(value [m], N shape=(3,1), M shape=(3,1) in the root frame) of the row "spheres ``keep``
     of link ``a`` against link ``b``'s one box primitive" (τ = ``sym.tau``)."""
     prim = sym.primitives[b][0]
-    R, t = sym.link_placement(b)
-    Rb, tb = ca.mtimes(R, ca.DM(prim.R)), ca.mtimes(R, ca.DM(prim.t)) + t
+    Rb, tb = sym.primitive_placement(b, 0)
     Ra, ta = sym.link_placement(a)
     K = padded_size(len(keep))
     S, r = np.zeros((3, K)), np.full(K, _PAD_RADIUS)

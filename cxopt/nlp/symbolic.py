@@ -120,7 +120,8 @@ class SymbolicPoint:
                 R = ca.SX(quat_to_matrix(p.quaternion))
             self.poses.append((R, ca.vertcat(*t)))
         self.quality = None
-        self._placements: dict[str, tuple] = {}
+        self._placements: dict = {}       # link, or (link, primitive index) -> (R, t)
+        self._twists: dict[str, dict | None] = {}
         self._centres: dict[str, ca.SX] = {}
         self._contacts: dict[tuple[str, int], LinkContact] = {}
         self._sd_functions: dict[int, ca.Function] = {}
@@ -157,6 +158,23 @@ class SymbolicPoint:
         if link not in self._placements:
             self._placements[link] = self.kin.placement(self.q, link)
         return self._placements[link]
+
+    def primitive_placement(self, link: str, i: int):
+        """(R (3, 3), t (3, 1)) of the link's i-th primitive in the root frame (cached: one
+        expression for every row that reads it)."""
+        key = (link, i)
+        if key not in self._placements:
+            R, t = self.link_placement(link)
+            prim = self.primitives[link][i]
+            self._placements[key] = ca.mtimes(R, ca.DM(prim.R)), ca.mtimes(R, ca.DM(prim.t)) + t
+        return self._placements[key]
+
+    def joint_twists(self, link: str):
+        """:meth:`~cxopt.hand.kinematics.CasadiKinematics.joint_twists` of ``link`` at ``q``
+        (cached: one expression per joint for every row that reads it)."""
+        if link not in self._twists:
+            self._twists[link] = self.kin.joint_twists(self.q, link)
+        return self._twists[link]
 
     def centres(self, link: str):
         """World centres of the link's spheres, shape=(3, k) [m]."""
@@ -246,8 +264,7 @@ class SymbolicPoint:
         if len(prims) > 1 or hasattr(prims[0].shape, "taylor_sd"):
             sd, grad = self.link_sd(link, p_world, cheap)
             return FrameDistance(sd, grad, p_world, ca.DM.eye(3), ca.DM.zeros(3, 1))
-        R, t = self.link_placement(link)
-        Rp, tp = ca.mtimes(R, ca.DM(prims[0].R)), ca.mtimes(R, ca.DM(prims[0].t)) + t
+        Rp, tp = self.primitive_placement(link, 0)
         local = self.to_local(Rp, tp, p_world)
         sd, grad = self._sd_function(("link", f"{link}_0"), prims[0].shape, cheap).map(p_world.shape[1])(local)
         return FrameDistance(sd, grad, local, Rp, tp)
@@ -285,11 +302,9 @@ class SymbolicPoint:
         """Smooth signed distance of ``link``'s exact shape (soft minimum over its primitives) at
         world points ``p_world`` (3, k): (sd (1, k), outward gradient in the root frame (3, k)).
         ``cheap``: boxes by their exact piecewise-smooth distance (self-collision rows)."""
-        R, t = self.link_placement(link)
         sds, grads = [], []
         for i, prim in enumerate(self.primitives[link]):
-            Rp = ca.mtimes(R, ca.DM(prim.R))
-            tp = ca.mtimes(R, ca.DM(prim.t)) + t
+            Rp, tp = self.primitive_placement(link, i)
             sd, g = self.shape_sd(("link", f"{link}_{i}"), prim.shape, Rp, tp, p_world, cheap)
             sds.append(sd)
             grads.append(g)

@@ -25,7 +25,7 @@ def pair_gradient(sym, a: str, b: str, N, M_a, M_b):
     """∂d/∂x, shape=(1, n) (per unit of the configuration variables ``sym.x``), of a distance
     between links ``a`` and ``b`` with wrench N shape=(3, 1), moments M_a, M_b shape=(3, 1)
     (the module docstring); None if a continuous (RUB) joint moves either link."""
-    ta, tb = sym.kin.joint_twists(sym.q, a), sym.kin.joint_twists(sym.q, b)
+    ta, tb = sym.joint_twists(a), sym.joint_twists(b)
     if ta is None or tb is None:
         return None
     dq = [ca.SX(1, 1)] * sym.q.numel()     # structurally empty: no entry where no joint acts
